@@ -1,0 +1,8 @@
+# One Google Benchmark program per bench/bench_<module>.cpp.
+file(GLOB benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${benches})
+  get_filename_component(name ${src} NAME_WE)
+  string(REPLACE "bench_" "" module ${name})
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE compare benchmark::benchmark stiffmap_warnings)
+endforeach()

@@ -1,0 +1,1 @@
+stiffmap_module(fem DEPS Eigen3::Eigen Spectra::Spectra CHOLMOD::CHOLMOD)

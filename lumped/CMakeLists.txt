@@ -1,0 +1,1 @@
+stiffmap_module(lumped DEPS mechanism)

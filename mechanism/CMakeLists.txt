@@ -1,0 +1,1 @@
+stiffmap_module(mechanism DEPS Eigen3::Eigen)

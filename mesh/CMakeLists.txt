@@ -1,0 +1,1 @@
+stiffmap_module(mesh DEPS mechanism fem)
