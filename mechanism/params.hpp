@@ -31,3 +31,15 @@ struct Params {
 };
 
 }  // namespace stiffmap::mechanism
+
+namespace stiffmap::mechanism {
+
+// Table 1 of the paper plus MODEL.md's assumed values, in SI. The configuration's
+// compiled-in defaults (compare/config.cpp) must equal this; tests check it.
+Params table1();
+
+// Throws std::invalid_argument naming the offending member when a length, mass, area,
+// second moment or modulus is not positive and finite.
+void validate(const Params& p);
+
+}  // namespace stiffmap::mechanism
