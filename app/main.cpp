@@ -1,0 +1,116 @@
+#include <CLI/CLI.hpp>
+#include <charconv>
+#include <cmath>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "app/commands.hpp"
+#include "compare/config.hpp"
+
+namespace {
+
+using namespace stiffmap;
+
+// Strict number parsing: a pose must be a finite number, written out in full.
+bool parse_finite(const std::string& text, double& out) {
+  const char* end = text.data() + text.size();
+  auto res = std::from_chars(text.data(), end, out);
+  return res.ec == std::errc() && res.ptr == end && std::isfinite(out);
+}
+
+int not_built(const std::string& command, int issue) {
+  std::cerr << "stiffmap " << command << ": not built yet (issue " << issue
+            << " adds it); nothing was computed or written.\n";
+  return app::kExitFailure;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{
+      "stiffmap: stiffness and natural frequencies of the 2RSS+PPaP parallel manipulator over "
+      "its workspace,\nwith the lumped model of the paper and a beam finite-element reference.\n"
+      "Configuration keys carry their units (links.l1.length_mm, material.E_GPa, ...); "
+      "`stiffmap config` lists them all."};
+  cli.fallthrough();
+  cli.require_subcommand(1);
+
+  std::string config_file;
+  std::vector<std::string> sets;
+  cli.add_option("--config", config_file,
+                 "TOML file overriding any built-in default (start one from `stiffmap config`)")
+      ->type_name("FILE");
+  cli.add_option("--set", sets,
+                 "override one key, e.g. --set links.l1.length_mm=350 (repeatable; applied "
+                 "after --config)")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false);
+
+  auto* config_cmd = cli.add_subcommand(
+      "config", "print the full effective configuration as TOML (units in the key names)");
+
+  app::PointArgs point;
+  std::string x_text, y_text;
+  auto* point_cmd = cli.add_subcommand(
+      "point", "evaluate one pose (platform horizontal): joints, lumped and FE results");
+  point_cmd->add_option("X_MM", x_text, "x of the platform centre B, in mm")->required();
+  point_cmd->add_option("Y_MM", y_text, "y of the platform centre B, in mm (away from the base)")
+      ->required();
+  point_cmd->add_flag("--json", point.json,
+                      "print one JSON document (SI units) instead of a table");
+
+  auto* map_cmd = cli.add_subcommand(
+      "map", "map both models over a grid of the workspace (not built yet: issue 6)");
+  auto* converge_cmd =
+      cli.add_subcommand("converge", "FE mesh convergence and cost study (not built yet: issue 6)");
+  auto* study_cmd = cli.add_subcommand(
+      "study", "sweep one configuration key and compare the models (not built yet: issue 6)");
+  auto* render_cmd = cli.add_subcommand(
+      "render", "redraw the figures from the CSV/JSON in a folder (not built yet: issue 7)");
+
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return cli.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return cli.exit(e);
+  } catch (const CLI::ParseError& e) {
+    cli.exit(e);
+    return app::kExitBadInput;
+  }
+
+  compare::Config config = compare::Config::defaults();
+  compare::Settings settings;
+  try {
+    if (!config_file.empty()) config.load_file(config_file);
+    for (const auto& s : sets) config.set(s);
+    settings = compare::settings(config);
+  } catch (const compare::ConfigError& e) {
+    std::cerr << "stiffmap: error: " << e.what() << "\n";
+    return app::kExitBadInput;
+  }
+
+  try {
+    if (config_cmd->parsed()) {
+      std::cout << config.to_toml();
+      return app::kExitOk;
+    }
+    if (point_cmd->parsed()) {
+      if (!parse_finite(x_text, point.x_mm) || !parse_finite(y_text, point.y_mm)) {
+        std::cerr << "stiffmap point: error: the pose must be two finite numbers in mm, got X_MM="
+                  << x_text << " Y_MM=" << y_text << " (e.g. `stiffmap point 0 550`)\n";
+        return app::kExitBadInput;
+      }
+      return app::run_point(config, settings, point);
+    }
+    if (map_cmd->parsed()) return not_built("map", 6);
+    if (converge_cmd->parsed()) return not_built("converge", 6);
+    if (study_cmd->parsed()) return not_built("study", 6);
+    if (render_cmd->parsed()) return not_built("render", 7);
+  } catch (const std::exception& e) {
+    std::cerr << "stiffmap: error: " << e.what() << "\n";
+    return app::kExitFailure;
+  }
+  return app::kExitFailure;
+}

@@ -1,0 +1,473 @@
+#include "compare/config.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+
+namespace stiffmap::compare {
+namespace {
+
+enum class Check {
+  Positive,     // > 0, finite unless inf is allowed
+  PositiveInf,  // > 0, inf allowed (a locked actuator)
+  NonNegative,  // >= 0
+  Finite,       // any finite number
+  Fraction,     // in (0, 1)
+  Poisson,      // in (-1, 0.5)
+  Count,        // integer >= 1
+  Choice,       // one of `choices`
+};
+
+struct KeyDef {
+  std::string key;
+  Value value;
+  std::string doc;
+  Check check;
+  std::function<void(Settings&, const Value&)> apply;
+  std::vector<std::string> choices{};
+};
+
+double as_number(const Value& v) {
+  if (auto d = std::get_if<double>(&v)) return *d;
+  return static_cast<double>(std::get<std::int64_t>(v));
+}
+
+std::vector<KeyDef> make_registry() {
+  using mechanism::Link;
+  constexpr double mm = 1e-3, mm2 = 1e-6, mm4 = 1e-12;
+  std::vector<KeyDef> r;
+  auto num = [&](std::string key, double def, std::string doc, Check check, auto apply) {
+    r.push_back({std::move(key), Value{def}, std::move(doc), check,
+                 [apply](Settings& s, const Value& v) { apply(s, as_number(v)); }});
+  };
+  auto count = [&](std::string key, std::int64_t def, std::string doc, auto apply) {
+    r.push_back({std::move(key), Value{def}, std::move(doc), Check::Count,
+                 [apply](Settings& s, const Value& v) { apply(s, std::get<std::int64_t>(v)); }});
+  };
+  auto choice = [&](std::string key, std::string def, std::vector<std::string> choices,
+                    std::string doc, auto apply) {
+    r.push_back({std::move(key), Value{def}, std::move(doc), Check::Choice,
+                 [apply](Settings& s, const Value& v) { apply(s, std::get<std::string>(v)); },
+                 std::move(choices)});
+  };
+
+  num("geometry.L0_mm", 180, "half the distance between the actuated base joints O1 and O2",
+      Check::Positive, [=](Settings& s, double v) { s.mech.L0 = v * mm; });
+  num("geometry.passive_base_y_mm", 0, "height y_P of the passive parallelogram's fixed side",
+      Check::Finite, [=](Settings& s, double v) { s.mech.yP = v * mm; });
+
+  struct LinkDefaults {
+    int i;
+    const char* length_key;
+    double length, mass, area, inertia;
+    const char* what;
+  };
+  const LinkDefaults links[] = {
+      {1, "length_mm", 350, 0.321, 220.0, 1.47e4, "right proximal link O1-A1"},
+      {2, "length_mm", 422, 0.213, 160.6, 2.05e3, "right distal link A1-B1"},
+      {3, "length_mm", 350, 0.321, 220.0, 1.47e4, "left proximal link O2-A2"},
+      {4, "length_mm", 422, 0.213, 160.6, 2.05e3, "left distal link A2-B2"},
+      {5, "half_length_mm", 160, 0.650, 220.0, 1.47e4,
+       "platform B2-B1 (L5 is half its length; area and I used only by fe.platform = beam)"},
+      {6, "half_length_mm", 100, 0.143, 220.0, 1.47e4,
+       "coupler C7-C8 (L6 is half its length; A6 assumed = A1)"},
+      {7, "length_mm", 385, 0.134, 160.6, 2.05e3, "crank P7-C7 (I7 assumed = I_A2)"},
+      {8, "length_mm", 385, 0.134, 160.6, 2.05e3, "crank P8-C8 (I8 assumed = I_A2)"},
+  };
+  for (const auto& l : links) {
+    const std::string base = "links.l" + std::to_string(l.i) + ".";
+    const int i = l.i;
+    num(base + l.length_key, l.length, std::string(l.what) + ": length", Check::Positive,
+        [=](Settings& s, double v) { s.mech.link[i].length = v * mm; });
+    num(base + "mass_kg", l.mass, "mass", Check::Positive,
+        [=](Settings& s, double v) { s.mech.link[i].mass = v; });
+    num(base + "area_mm2", l.area, "cross-section area", Check::Positive,
+        [=](Settings& s, double v) { s.mech.link[i].area = v * mm2; });
+    num(base + "I_mm4", l.inertia, "second moment of area", Check::Positive,
+        [=](Settings& s, double v) { s.mech.link[i].inertia = v * mm4; });
+  }
+  num("links.cursor.area_mm2", 220.0, "cursor section area (used only by fe.cursor = beam)",
+      Check::Positive, [=](Settings& s, double v) { s.mech.cursor.area = v * mm2; });
+  num("links.cursor.I_mm4", 1.47e4, "cursor second moment of area (fe.cursor = beam)",
+      Check::Positive, [=](Settings& s, double v) { s.mech.cursor.inertia = v * mm4; });
+
+  num("material.E_GPa", 69, "Young's modulus of every link", Check::Positive,
+      [](Settings& s, double v) { s.mech.E = v * 1e9; });
+  num("material.poisson", 0.33, "Poisson's ratio (Timoshenko shear modulus G = E / 2(1 + nu))",
+      Check::Poisson, [](Settings& s, double v) { s.mech.poisson = v; });
+  num("material.shear_coefficient", 5.0 / 6.0, "Timoshenko shear coefficient (5/6: rectangle)",
+      Check::Positive, [](Settings& s, double v) { s.mech.shear_coefficient = v; });
+
+  num("actuators.stiffness_Nm_per_rad", std::numeric_limits<double>::infinity(),
+      "torsional stiffness of each actuator, in series with links 1 and 3 (inf = locked)",
+      Check::PositiveInf, [](Settings& s, double v) { s.mech.actuator_stiffness = v; });
+
+  num("workspace.cursor_min_mm", 20, "shortest cursor length L_c accepted", Check::Positive,
+      [=](Settings& s, double v) { s.mech.cursor_min = v * mm; });
+  num("workspace.cursor_max_mm", 400, "longest cursor length L_c accepted", Check::Positive,
+      [=](Settings& s, double v) { s.mech.cursor_max = v * mm; });
+  num("workspace.singularity_sin_min", 0.01,
+      "poses whose transmission angles have |sin| below this are reported singular",
+      Check::Fraction, [](Settings& s, double v) { s.mech.singular_sin_min = v; });
+
+  num("load.Fx_N", 0, "force at B along x", Check::Finite,
+      [](Settings& s, double v) { s.mech.load_fx = v; });
+  num("load.Fy_N", 1, "force at B along y (+y points away from the base)", Check::Finite,
+      [](Settings& s, double v) { s.mech.load_fy = v; });
+  num("load.Mz_Nm", 0, "moment at B about z", Check::Finite,
+      [](Settings& s, double v) { s.mech.load_mz = v; });
+
+  choice("lumped.passive_inertia", "paper", {"paper", "consistent"},
+         "passive-chain inertia: paper = Eqs. 37-39 as printed, consistent = with the cursor's "
+         "lever term",
+         [](Settings& s, const std::string& v) {
+           s.lumped.passive_inertia =
+               v == "paper" ? lumped::PassiveInertia::Paper : lumped::PassiveInertia::Consistent;
+         });
+
+  count("fe.elements_per_link", 8, "beam elements per link (unless fe.element_length_mm > 0)",
+        [](Settings& s, std::int64_t v) { s.fe.elements_per_link = static_cast<int>(v); });
+  num("fe.element_length_mm", 0, "target element length; 0 = use fe.elements_per_link",
+      Check::NonNegative, [=](Settings& s, double v) { s.fe.element_length = v * mm; });
+  choice("fe.element", "euler-bernoulli", {"euler-bernoulli", "timoshenko"}, "beam theory",
+         [](Settings& s, const std::string& v) {
+           s.fe.element = v == "timoshenko" ? mesh::ElementType::Timoshenko
+                                            : mesh::ElementType::EulerBernoulli;
+         });
+  choice("fe.mass", "consistent", {"consistent", "lumped"}, "element mass matrix",
+         [](Settings& s, const std::string& v) {
+           s.fe.mass = v == "lumped" ? mesh::MassType::Lumped : mesh::MassType::Consistent;
+         });
+  choice("fe.cursor", "rigid", {"rigid", "beam"}, "cursor model (beam: links.cursor section)",
+         [](Settings& s, const std::string& v) {
+           s.fe.cursor = v == "beam" ? mesh::MemberModel::Beam : mesh::MemberModel::Rigid;
+         });
+  choice("fe.platform", "rigid", {"rigid", "beam"}, "platform model (beam: links.l5 section)",
+         [](Settings& s, const std::string& v) {
+           s.fe.platform = v == "beam" ? mesh::MemberModel::Beam : mesh::MemberModel::Rigid;
+         });
+  count("fe.modes", 6, "number of FE modes computed",
+        [](Settings& s, std::int64_t v) { s.fe.modes = static_cast<int>(v); });
+  return r;
+}
+
+const std::vector<KeyDef>& registry() {
+  static const std::vector<KeyDef> r = make_registry();
+  return r;
+}
+
+const KeyDef* find_def(const std::string& key) {
+  for (const auto& d : registry())
+    if (d.key == key) return &d;
+  return nullptr;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string format_number(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, res.ptr);
+  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string format_value(const Value& v) {
+  if (auto d = std::get_if<double>(&v)) return format_number(*d);
+  if (auto i = std::get_if<std::int64_t>(&v)) return std::to_string(*i);
+  return "\"" + std::get<std::string>(v) + "\"";
+}
+
+const char* type_name(const KeyDef& d) {
+  switch (d.check) {
+    case Check::Count:
+      return "an integer >= 1";
+    case Check::Choice:
+      return "a string";
+    default:
+      return "a number";
+  }
+}
+
+std::string allowed(const KeyDef& d) {
+  switch (d.check) {
+    case Check::Positive:
+      return "a positive finite number";
+    case Check::PositiveInf:
+      return "a positive number, or inf";
+    case Check::NonNegative:
+      return "a finite number >= 0";
+    case Check::Finite:
+      return "a finite number";
+    case Check::Fraction:
+      return "a number strictly between 0 and 1";
+    case Check::Poisson:
+      return "a number strictly between -1 and 0.5";
+    case Check::Count:
+      return "an integer >= 1";
+    case Check::Choice: {
+      std::string s = "one of";
+      for (const auto& c : d.choices) s += " \"" + c + "\"";
+      return s;
+    }
+  }
+  return "";
+}
+
+[[noreturn]] void reject(const std::string& source, const KeyDef& d, const std::string& given) {
+  throw ConfigError(source + ": " + d.key + " = " + given + " is not allowed: expected " +
+                    allowed(d) + " (" + d.doc + ")");
+}
+
+void check_value(const std::string& source, const KeyDef& d, const Value& v) {
+  const std::string given = format_value(v);
+  if (d.check == Check::Count) {
+    if (std::get<std::int64_t>(v) < 1) reject(source, d, given);
+    return;
+  }
+  if (d.check == Check::Choice) {
+    const auto& s = std::get<std::string>(v);
+    if (std::find(d.choices.begin(), d.choices.end(), s) == d.choices.end())
+      reject(source, d, given);
+    return;
+  }
+  const double x = as_number(v);
+  bool ok = false;
+  switch (d.check) {
+    case Check::Positive:
+      ok = std::isfinite(x) && x > 0;
+      break;
+    case Check::PositiveInf:
+      ok = x > 0;
+      break;
+    case Check::NonNegative:
+      ok = std::isfinite(x) && x >= 0;
+      break;
+    case Check::Finite:
+      ok = std::isfinite(x);
+      break;
+    case Check::Fraction:
+      ok = x > 0 && x < 1;
+      break;
+    case Check::Poisson:
+      ok = x > -1 && x < 0.5;
+      break;
+    default:
+      break;
+  }
+  if (!ok) reject(source, d, given);
+}
+
+[[noreturn]] void unknown_key(const std::string& source, const std::string& key) {
+  const KeyDef* best = nullptr;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const auto& d : registry()) {
+    const std::size_t dist = edit_distance(key, d.key);
+    if (dist < best_d) best_d = dist, best = &d;
+  }
+  std::string msg = source + ": unknown key \"" + key + "\"";
+  if (best) msg += "; did you mean \"" + best->key + "\"?";
+  msg += " (`stiffmap config` lists every key)";
+  throw ConfigError(msg);
+}
+
+[[noreturn]] void wrong_type(const std::string& source, const KeyDef& d, const std::string& given) {
+  throw ConfigError(source + ": " + d.key + " = " + given + " has the wrong type: expected " +
+                    type_name(d) + ", " + allowed(d) + " (" + d.doc + ")");
+}
+
+Value from_toml(const std::string& source, const KeyDef& d, const toml::node& node) {
+  const bool wants_number = d.check != Check::Count && d.check != Check::Choice;
+  std::ostringstream shown;
+  node.visit([&](const auto& n) {
+    if constexpr (toml::is_table<decltype(n)> || toml::is_array<decltype(n)>)
+      shown << (toml::is_array<decltype(n)> ? "an array" : "a table");
+    else
+      shown << n;
+  });
+  if (wants_number) {
+    if (auto f = node.as_floating_point()) return f->get();
+    if (auto i = node.as_integer()) return static_cast<double>(i->get());
+  } else if (d.check == Check::Count) {
+    if (auto i = node.as_integer()) return i->get();
+  } else if (auto s = node.as_string()) {
+    return s->get();
+  }
+  wrong_type(source, d, shown.str());
+}
+
+Value from_text(const std::string& source, const KeyDef& d, std::string text) {
+  auto trim = [](std::string s) {
+    const auto b = s.find_first_not_of(" \t");
+    const auto e = s.find_last_not_of(" \t");
+    return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+  };
+  text = trim(text);
+  if (d.check == Check::Choice) {
+    if (text.size() >= 2 && (text.front() == '"' || text.front() == '\'') &&
+        text.back() == text.front())
+      text = text.substr(1, text.size() - 2);
+    return text;
+  }
+  if (d.check == Check::Count) {
+    std::int64_t i = 0;
+    auto res = std::from_chars(text.data(), text.data() + text.size(), i);
+    if (res.ec != std::errc() || res.ptr != text.data() + text.size())
+      wrong_type(source, d, "\"" + text + "\"");
+    return i;
+  }
+  std::string t = text;
+  if (t == "inf" || t == "+inf") return std::numeric_limits<double>::infinity();
+  if (t == "-inf") return -std::numeric_limits<double>::infinity();
+  double x = 0;
+  auto res = std::from_chars(t.data(), t.data() + t.size(), x);
+  if (res.ec != std::errc() || res.ptr != t.data() + t.size() || t.empty())
+    wrong_type(source, d, "\"" + text + "\"");
+  return x;
+}
+
+void flatten(const toml::table& table, const std::string& prefix,
+             std::vector<std::pair<std::string, const toml::node*>>& out) {
+  for (const auto& [k, node] : table) {
+    const std::string key =
+        prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const auto* sub = node.as_table())
+      flatten(*sub, key, out);
+    else
+      out.emplace_back(key, &node);
+  }
+}
+
+}  // namespace
+
+Config Config::defaults() {
+  Config c;
+  for (const auto& d : registry()) c.values_[d.key] = d.value;
+  return c;
+}
+
+const std::vector<std::string>& Config::keys() {
+  static const std::vector<std::string> k = [] {
+    std::vector<std::string> v;
+    for (const auto& d : registry()) v.push_back(d.key);
+    return v;
+  }();
+  return k;
+}
+
+void Config::load_string(const std::string& text, const std::string& source) {
+  toml::table table;
+  try {
+    table = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << source << ":" << e.source().begin.line << ":" << e.source().begin.column
+        << ": not valid TOML: " << e.description();
+    throw ConfigError(msg.str());
+  }
+  std::vector<std::pair<std::string, const toml::node*>> entries;
+  flatten(table, "", entries);
+  std::map<std::string, Value> staged = values_;
+  for (const auto& [key, node] : entries) {
+    const KeyDef* d = find_def(key);
+    if (!d) unknown_key(source, key);
+    Value v = from_toml(source, *d, *node);
+    check_value(source, *d, v);
+    staged[key] = std::move(v);
+  }
+  values_ = std::move(staged);
+}
+
+void Config::load_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError("--config " + path + ": cannot open the file (check the path)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  load_string(text.str(), path);
+}
+
+void Config::set(const std::string& key, const std::string& value) {
+  const std::string source = "--set " + key + "=" + value;
+  const KeyDef* d = find_def(key);
+  if (!d) unknown_key(source, key);
+  Value v = from_text(source, *d, value);
+  check_value(source, *d, v);
+  values_[key] = std::move(v);
+}
+
+void Config::set(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set " + assignment + ": expected KEY=VALUE, e.g. --set material.E_GPa=70");
+  set(assignment.substr(0, eq), assignment.substr(eq + 1));
+}
+
+const Value& Config::get(const std::string& key) const {
+  auto it = values_.find(key);
+  if (it == values_.end()) throw std::out_of_range("no configuration key " + key);
+  return it->second;
+}
+
+double Config::number(const std::string& key) const { return as_number(get(key)); }
+std::int64_t Config::integer(const std::string& key) const {
+  return std::get<std::int64_t>(get(key));
+}
+const std::string& Config::text(const std::string& key) const {
+  return std::get<std::string>(get(key));
+}
+
+std::string Config::to_toml() const {
+  std::ostringstream out;
+  out << "# stiffmap configuration: every key with its effective value.\n"
+         "# Units are in the key names; load this file back with --config FILE.\n";
+  std::string table;
+  for (const auto& d : registry()) {
+    const auto dot = d.key.rfind('.');
+    const std::string t = d.key.substr(0, dot);
+    if (t != table) {
+      out << "\n[" << t << "]\n";
+      table = t;
+    }
+    out << d.key.substr(dot + 1) << " = " << format_value(values_.at(d.key)) << "  # " << d.doc
+        << "\n";
+  }
+  return out.str();
+}
+
+Settings settings(const Config& config) {
+  Settings s;
+  s.mech.link[0] = {};
+  for (const auto& d : registry()) d.apply(s, config.get(d.key));
+  s.mech.cursor.length = 0;
+  s.mech.cursor.mass = 0;
+  if (!(s.mech.cursor_min < s.mech.cursor_max))
+    throw ConfigError(
+        "workspace.cursor_min_mm = " + format_value(config.get("workspace.cursor_min_mm")) +
+        " must be below workspace.cursor_max_mm = " +
+        format_value(config.get("workspace.cursor_max_mm")));
+  try {
+    mechanism::validate(s.mech);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(std::string("configuration rejected: ") + e.what());
+  }
+  return s;
+}
+
+}  // namespace stiffmap::compare

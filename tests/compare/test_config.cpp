@@ -1,0 +1,168 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "compare/config.hpp"
+
+using stiffmap::compare::Config;
+using stiffmap::compare::ConfigError;
+using stiffmap::compare::settings;
+
+namespace {
+
+// Message of the ConfigError thrown by f, or "" when none is thrown.
+template <class F>
+std::string error_of(F f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expect_close(double a, double b, const std::string& what) {
+  // mm -> m and GPa -> Pa conversions cost at most one rounding each.
+  EXPECT_NEAR(a, b, 4 * std::numeric_limits<double>::epsilon() * std::abs(b)) << what;
+}
+
+}  // namespace
+
+TEST(Config, DefaultsAreTable1InSI) {
+  const auto s = settings(Config::defaults());
+  const auto t = stiffmap::mechanism::table1();
+  expect_close(s.mech.L0, 0.180, "L0");
+  expect_close(s.mech.link[1].length, 0.350, "L1");
+  expect_close(s.mech.link[2].length, 0.422, "L2");
+  expect_close(s.mech.link[5].length, 0.160, "L5");
+  expect_close(s.mech.link[6].length, 0.100, "L6");
+  expect_close(s.mech.link[7].length, 0.385, "L7");
+  expect_close(s.mech.link[1].area, 220.0e-6, "A1");
+  expect_close(s.mech.link[2].inertia, 2.05e3 * 1e-12, "I_A2");
+  expect_close(s.mech.link[6].inertia, 1.47e4 * 1e-12, "I_A6");
+  expect_close(s.mech.E, 69e9, "E");
+  EXPECT_EQ(s.mech.link[5].mass, 0.650);
+  EXPECT_EQ(s.mech.link[6].mass, 0.143);
+  for (int i = 1; i <= 8; ++i) {
+    const std::string n = "link " + std::to_string(i);
+    expect_close(s.mech.link[i].length, t.link[i].length, n + " length");
+    expect_close(s.mech.link[i].mass, t.link[i].mass, n + " mass");
+    expect_close(s.mech.link[i].area, t.link[i].area, n + " area");
+    expect_close(s.mech.link[i].inertia, t.link[i].inertia, n + " inertia");
+  }
+  expect_close(s.mech.cursor.area, t.cursor.area, "cursor area");
+  expect_close(s.mech.cursor.inertia, t.cursor.inertia, "cursor inertia");
+  EXPECT_EQ(s.mech.poisson, t.poisson);
+  EXPECT_EQ(s.mech.shear_coefficient, t.shear_coefficient);
+  EXPECT_EQ(s.mech.yP, t.yP);
+  expect_close(s.mech.cursor_min, t.cursor_min, "cursor_min");
+  expect_close(s.mech.cursor_max, t.cursor_max, "cursor_max");
+  EXPECT_TRUE(std::isinf(s.mech.actuator_stiffness));
+  EXPECT_EQ(s.mech.singular_sin_min, t.singular_sin_min);
+  EXPECT_EQ(s.mech.load_fx, 0.0);
+  EXPECT_EQ(s.mech.load_fy, 1.0);
+  EXPECT_EQ(s.mech.load_mz, 0.0);
+  EXPECT_EQ(s.lumped.passive_inertia, stiffmap::lumped::PassiveInertia::Paper);
+  EXPECT_EQ(s.fe.elements_per_link, 8);
+  EXPECT_EQ(s.fe.modes, 6);
+  EXPECT_EQ(s.fe.cursor, stiffmap::mesh::MemberModel::Rigid);
+  EXPECT_EQ(s.fe.platform, stiffmap::mesh::MemberModel::Rigid);
+}
+
+TEST(Config, PrintThenLoadGivesTheSameConfig) {
+  Config c = Config::defaults();
+  c.set("material.E_GPa", "70.123456789012345");
+  c.set("links.l2.area_mm2", "1e-3");
+  c.set("actuators.stiffness_Nm_per_rad", "2.5e4");
+  c.set("lumped.passive_inertia", "consistent");
+  c.set("fe.elements_per_link", "3");
+  c.set("geometry.passive_base_y_mm", "-12.5");
+  Config back = Config::defaults();
+  back.load_string(c.to_toml());
+  EXPECT_EQ(back, c);
+  EXPECT_NE(back, Config::defaults());
+
+  Config d;
+  d = Config::defaults();
+  Config d2 = Config::defaults();
+  d2.load_string(d.to_toml());
+  EXPECT_EQ(d2, d);
+  EXPECT_TRUE(std::isinf(d2.number("actuators.stiffness_Nm_per_rad")));
+}
+
+TEST(Config, FileAndSetOverride) {
+  Config c = Config::defaults();
+  c.load_string("[links.l1]\nlength_mm = 360\n[material]\nE_GPa = 70.5\n");
+  EXPECT_EQ(c.number("links.l1.length_mm"), 360.0);
+  EXPECT_EQ(c.number("material.E_GPa"), 70.5);
+  c.load_string("links.l2.mass_kg = 0.3\n");  // dotted keys work as well as tables
+  EXPECT_EQ(c.number("links.l2.mass_kg"), 0.3);
+  c.set("links.l1.length_mm=355");
+  EXPECT_EQ(c.number("links.l1.length_mm"), 355.0);
+  const auto s = settings(c);
+  EXPECT_NEAR(s.mech.link[1].length, 0.355, 1e-16);
+  EXPECT_NEAR(s.mech.E, 70.5e9, 1e-3);
+}
+
+TEST(Config, UnknownKeySuggestsTheNearest) {
+  Config c = Config::defaults();
+  const auto msg = error_of([&] { c.load_string("[links.l1]\nlenght_mm = 350\n", "my.toml"); });
+  EXPECT_NE(msg.find("my.toml"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("links.l1.lenght_mm"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("did you mean \"links.l1.length_mm\""), std::string::npos) << msg;
+  const auto msg2 = error_of([&] { c.set("material.E_Gpa=69"); });
+  EXPECT_NE(msg2.find("did you mean \"material.E_GPa\""), std::string::npos) << msg2;
+  EXPECT_EQ(c, Config::defaults()) << "a rejected file must leave the configuration unchanged";
+}
+
+TEST(Config, WrongTypeNamesKeyValueAndExpectation) {
+  Config c = Config::defaults();
+  auto msg = error_of([&] { c.load_string("material.E_GPa = \"stiff\"\n"); });
+  EXPECT_NE(msg.find("material.E_GPa"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("stiff"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("a number"), std::string::npos) << msg;
+  msg = error_of([&] { c.load_string("fe.elements_per_link = 2.5\n"); });
+  EXPECT_NE(msg.find("fe.elements_per_link"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("integer"), std::string::npos) << msg;
+  msg = error_of([&] { c.load_string("fe.cursor = 3\n"); });
+  EXPECT_NE(msg.find("fe.cursor"), std::string::npos) << msg;
+  msg = error_of([&] { c.set("links.l1.length_mm", "abc"); });
+  EXPECT_NE(msg.find("links.l1.length_mm"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("abc"), std::string::npos) << msg;
+  msg = error_of([&] { c.load_string("links = [1, 2]\n"); });
+  EXPECT_NE(msg.find("links"), std::string::npos) << msg;
+  msg = error_of([&] { c.load_string("this is not toml\n"); });
+  EXPECT_NE(msg.find("not valid TOML"), std::string::npos) << msg;
+  msg = error_of([&] { c.set("novalue"); });
+  EXPECT_NE(msg.find("KEY=VALUE"), std::string::npos) << msg;
+}
+
+TEST(Config, NonPositivePhysicalQuantitiesRejected) {
+  const char* keys[] = {"links.l1.length_mm", "links.l5.half_length_mm", "links.l2.mass_kg",
+                        "links.l4.area_mm2",  "links.l6.I_mm4",          "material.E_GPa",
+                        "geometry.L0_mm",     "links.l7.length_mm",      "links.cursor.area_mm2"};
+  for (const char* key : keys) {
+    for (const char* bad : {"-5", "0", "nan", "inf"}) {
+      Config c = Config::defaults();
+      const auto msg = error_of([&] { c.set(key, bad); });
+      EXPECT_NE(msg.find(key), std::string::npos) << key << "=" << bad << ": " << msg;
+      EXPECT_NE(msg.find("positive"), std::string::npos) << msg;
+    }
+  }
+  Config c = Config::defaults();
+  EXPECT_NE(error_of([&] { c.set("material.poisson", "0.5"); }), "");
+  EXPECT_NE(error_of([&] { c.set("fe.elements_per_link", "0"); }), "");
+  EXPECT_NE(error_of([&] { c.set("fe.mass", "diagonal"); }).find("\"consistent\""),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { c.set("actuators.stiffness_Nm_per_rad", "0"); }), "");
+  EXPECT_EQ(error_of([&] { c.set("actuators.stiffness_Nm_per_rad", "inf"); }), "");
+}
+
+TEST(Config, InconsistentCursorLimitsRejected) {
+  Config c = Config::defaults();
+  c.set("workspace.cursor_min_mm", "500");
+  const auto msg = error_of([&] { settings(c); });
+  EXPECT_NE(msg.find("workspace.cursor_min_mm"), std::string::npos) << msg;
+}
