@@ -1,4 +1,6 @@
 #pragma once
+#include <string>
+
 #include "compare/config.hpp"
 
 namespace stiffmap::app {
@@ -13,6 +15,17 @@ struct PointArgs {
   double x_mm = 0;
   double y_mm = 0;
   bool json = false;
+};
+
+struct MapArgs {
+  std::string region = "-250:250,450:650";  // mm, XMIN:XMAX,YMIN:YMAX
+  double step_mm = 5;
+  std::string grid;  // NXxNY; overrides step_mm when given
+  std::string models = "lumped,fe";
+  std::string variants = "passive,no_passive";
+  std::string out = "results";
+  int threads = 0;  // 0 = all cores
+  bool resume = false;
 };
 
 // `stiffmap point X_MM Y_MM`: the pose, its joints and the results of both models.

@@ -60,8 +60,23 @@ int main(int argc, char** argv) {
   point_cmd->add_flag("--json", point.json,
                       "print one JSON document (SI units) instead of a table");
 
+  app::MapArgs map;
   auto* map_cmd = cli.add_subcommand(
       "map", "map both models over a grid of the workspace (not built yet: issue 6)");
+  map_cmd->add_option("--region", map.region, "rectangle mapped, XMIN:XMAX,YMIN:YMAX in mm")
+      ->capture_default_str();
+  map_cmd->add_option("--step", map.step_mm, "grid step in mm (both ends included)")
+      ->capture_default_str();
+  map_cmd->add_option("--grid", map.grid, "NXxNY grid points instead of --step, e.g. 21x9");
+  map_cmd->add_option("--model", map.models, "models to run: lumped, fe or both")
+      ->capture_default_str();
+  map_cmd->add_option("--variant", map.variants, "variants: passive, no_passive or both")
+      ->capture_default_str();
+  map_cmd->add_option("--out", map.out, "output folder (map.csv, summary.json, figures)")
+      ->capture_default_str();
+  map_cmd->add_option("--threads", map.threads, "worker threads (0 = all cores)")
+      ->capture_default_str();
+  map_cmd->add_flag("--resume", map.resume, "continue an interrupted map in --out");
   auto* converge_cmd =
       cli.add_subcommand("converge", "FE mesh convergence and cost study (not built yet: issue 6)");
   auto* study_cmd = cli.add_subcommand(
