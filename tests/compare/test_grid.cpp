@@ -1,0 +1,52 @@
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "compare/grid.hpp"
+
+using stiffmap::compare::make_grid;
+
+TEST(Grid, DefaultRegionAndStepGive4141Poses) {
+  const auto g = make_grid("-250:250,450:650", 5, "");
+  ASSERT_EQ(g.x_mm.size(), 101u);
+  ASSERT_EQ(g.y_mm.size(), 41u);
+  EXPECT_EQ(g.size(), 4141u);
+  EXPECT_EQ(g.x_mm.front(), -250.0);
+  EXPECT_EQ(g.x_mm.back(), 250.0);
+  EXPECT_EQ(g.y_mm.back(), 650.0);
+  EXPECT_DOUBLE_EQ(g.x_mm[50], 0.0);
+  EXPECT_EQ(g.x(101), -250.0);  // x runs fastest
+  EXPECT_EQ(g.y(101), 455.0);
+}
+
+TEST(Grid, ExplicitPointCounts) {
+  const auto g = make_grid("-100:100,500:600", 5, "5x3");
+  ASSERT_EQ(g.x_mm.size(), 5u);
+  EXPECT_EQ(g.x_mm[1], -50.0);
+  EXPECT_EQ(g.y_mm[1], 550.0);
+  const auto one = make_grid("0:0,550:550", 5, "1x1");
+  EXPECT_EQ(one.size(), 1u);
+}
+
+TEST(Grid, BadInputNamesTheOption) {
+  auto message = [](auto f) {
+    try {
+      f();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message([] { make_grid("-250:250,450:650", 7, ""); }).find("--step"),
+            std::string::npos);
+  EXPECT_NE(message([] { make_grid("-250;250,450:650", 5, ""); }).find("--region"),
+            std::string::npos);
+  EXPECT_NE(message([] { make_grid("250:-250,450:650", 5, ""); }).find("--region"),
+            std::string::npos);
+  EXPECT_NE(message([] { make_grid("-250:250,450:650", 5, "10by4"); }).find("--grid"),
+            std::string::npos);
+  EXPECT_NE(message([] { make_grid("-250:250,450:650", 0, ""); }).find("--step"),
+            std::string::npos);
+  EXPECT_NE(message([] { make_grid("-250:250,450:650", 5, "1x4"); }).find("--grid"),
+            std::string::npos);
+}
