@@ -1,0 +1,208 @@
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "output/gl.hpp"
+#include "output/render_target.hpp"
+
+namespace stiffmap::output {
+namespace {
+
+constexpr const char* kVertexShader = R"(
+in vec2 a_pos;
+in vec4 a_color;
+in vec2 a_uv;
+in vec4 a_corners;
+uniform vec2 u_size;
+out vec4 v_color;
+out vec2 v_uv;
+out vec4 v_corners;
+void main() {
+  gl_Position = vec4(2.0 * a_pos.x / u_size.x - 1.0, 1.0 - 2.0 * a_pos.y / u_size.y, 0.0, 1.0);
+  v_color = a_color;
+  v_uv = a_uv;
+  v_corners = a_corners;
+}
+)";
+
+// Mode 1 interpolates the value bilinearly inside the cell, then looks the colour up, so every
+// pixel carries a colour of the map (blending RGB across a cell would leave the map).
+constexpr const char* kFragmentShader = R"(
+in vec4 v_color;
+in vec2 v_uv;
+in vec4 v_corners;
+uniform int u_mode;
+uniform sampler2D u_texture;
+uniform vec2 u_range;
+out vec4 o_color;
+void main() {
+  if (u_mode == 0) {
+    o_color = v_color;
+  } else if (u_mode == 1) {
+    float bottom = mix(v_corners.x, v_corners.y, v_uv.x);
+    float top = mix(v_corners.z, v_corners.w, v_uv.x);
+    float value = mix(bottom, top, v_uv.y);
+    float t = clamp((value - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0);
+    o_color = vec4(texture(u_texture, vec2((t * 255.0 + 0.5) / 256.0, 0.5)).rgb, 1.0);
+  } else {
+    o_color = vec4(v_color.rgb, v_color.a * texture(u_texture, v_uv).r);
+  }
+}
+)";
+
+GLuint compile(GLenum type, const std::string& source) {
+  const GLuint shader = glCreateShader(type);
+  const char* text = source.c_str();
+  glShaderSource(shader, 1, &text, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetShaderInfoLog(shader, sizeof log, nullptr, log);
+    glDeleteShader(shader);
+    throw std::runtime_error(std::string("GLSL compile error: ") + log);
+  }
+  return shader;
+}
+
+struct GlResources {
+  GLuint program = 0, vao = 0, vbo = 0;
+  std::vector<GLuint> textures;
+  ~GlResources() {
+    if (!textures.empty()) glDeleteTextures(static_cast<GLsizei>(textures.size()), textures.data());
+    if (vbo != 0) glDeleteBuffers(1, &vbo);
+    if (vao != 0) glDeleteVertexArrays(1, &vao);
+    if (program != 0) glDeleteProgram(program);
+  }
+};
+
+GLuint make_program(int glsl_version) {
+  const std::string header = glsl_version >= 330 ? "#version 330 core\n" : "#version 130\n";
+  const GLuint vs = compile(GL_VERTEX_SHADER, header + kVertexShader);
+  const GLuint fs = compile(GL_FRAGMENT_SHADER, header + kFragmentShader);
+  const GLuint program = glCreateProgram();
+  glAttachShader(program, vs);
+  glAttachShader(program, fs);
+  glBindAttribLocation(program, 0, "a_pos");
+  glBindAttribLocation(program, 1, "a_color");
+  glBindAttribLocation(program, 2, "a_uv");
+  glBindAttribLocation(program, 3, "a_corners");
+  glBindFragDataLocation(program, 0, "o_color");
+  glLinkProgram(program);
+  glDeleteShader(vs);
+  glDeleteShader(fs);
+  GLint ok = 0;
+  glGetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetProgramInfoLog(program, sizeof log, nullptr, log);
+    glDeleteProgram(program);
+    throw std::runtime_error(std::string("GLSL link error: ") + log);
+  }
+  return program;
+}
+
+GLuint make_texture(GLenum format, int width, int height, const void* pixels, GLint filter) {
+  GLuint texture = 0;
+  glGenTextures(1, &texture);
+  glBindTexture(GL_TEXTURE_2D, texture);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, format == GL_RED ? GL_R8 : GL_RGB8, width, height, 0, format,
+               GL_UNSIGNED_BYTE, pixels);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, filter);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, filter);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  return texture;
+}
+
+}  // namespace
+
+Image render_scene(const Scene& scene, RenderTarget& target) {
+  target.begin(scene.width, scene.height);
+  {
+    GlResources gl;
+    gl.program = make_program(target.glsl_version());
+    glGenVertexArrays(1, &gl.vao);
+    glBindVertexArray(gl.vao);
+    glGenBuffers(1, &gl.vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, gl.vbo);
+    const auto stride = static_cast<GLsizei>(sizeof(Vertex));
+    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(Vertex, x)));
+    glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(Vertex, r)));
+    glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(Vertex, u)));
+    glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(Vertex, corners)));
+    for (GLuint i = 0; i < 4; ++i) glEnableVertexAttribArray(i);
+
+    std::vector<GLuint> map_textures, text_textures;
+    for (const ColorMap* map : scene.color_maps) {
+      map_textures.push_back(make_texture(GL_RGB, 256, 1, map->table.data(), GL_LINEAR));
+      gl.textures.push_back(map_textures.back());
+    }
+    for (const TextBitmap* bm : scene.bitmaps) {
+      text_textures.push_back(
+          make_texture(GL_RED, bm->width, bm->height, bm->alpha.data(), GL_NEAREST));
+      gl.textures.push_back(text_textures.back());
+    }
+    check_gl("uploading textures");
+
+    glUseProgram(gl.program);
+    glUniform2f(glGetUniformLocation(gl.program, "u_size"), static_cast<float>(scene.width),
+                static_cast<float>(scene.height));
+    glUniform1i(glGetUniformLocation(gl.program, "u_texture"), 0);
+    const GLint mode = glGetUniformLocation(gl.program, "u_mode");
+    const GLint range = glGetUniformLocation(gl.program, "u_range");
+    glActiveTexture(GL_TEXTURE0);
+
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_BLEND);
+    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glDisable(GL_SCISSOR_TEST);
+    glClearColor(scene.background.r / 255.f, scene.background.g / 255.f, scene.background.b / 255.f,
+                 1.f);
+    glClear(GL_COLOR_BUFFER_BIT);
+
+    for (const Batch& batch : scene.batches) {
+      if (batch.vertices.empty()) continue;
+      if (batch.clip) {
+        glEnable(GL_SCISSOR_TEST);
+        // Scissor boxes count rows from the bottom.
+        glScissor(batch.clip->x0, scene.height - batch.clip->y1, batch.clip->x1 - batch.clip->x0,
+                  batch.clip->y1 - batch.clip->y0);
+      } else {
+        glDisable(GL_SCISSOR_TEST);
+      }
+      switch (batch.kind) {
+        case BatchKind::solid:
+          glUniform1i(mode, 0);
+          break;
+        case BatchKind::field:
+          glUniform1i(mode, 1);
+          glUniform2f(range, batch.lo, batch.hi);
+          glBindTexture(GL_TEXTURE_2D, map_textures.at(batch.resource));
+          break;
+        case BatchKind::text:
+          glUniform1i(mode, 2);
+          glBindTexture(GL_TEXTURE_2D, text_textures.at(batch.resource));
+          break;
+      }
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(batch.vertices.size() * sizeof(Vertex)),
+                   batch.vertices.data(), GL_STREAM_DRAW);
+      glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(batch.vertices.size()));
+    }
+    glDisable(GL_SCISSOR_TEST);
+    check_gl("drawing the scene");
+  }
+  return target.read_rgba();
+}
+
+Image render_scene(const Scene& scene) { return render_scene(scene, thread_render_target()); }
+
+}  // namespace stiffmap::output

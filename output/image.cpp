@@ -1,0 +1,131 @@
+#include "output/image.hpp"
+
+#include <png.h>
+#include <unistd.h>
+
+#include <csetjmp>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+
+namespace stiffmap::output {
+namespace {
+
+void append_bytes(png_structp png, png_bytep data, png_size_t length) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(png));
+  out->insert(out->end(), data, data + length);
+}
+
+void no_flush(png_structp) {}
+
+// libpng reports errors by longjmp; every C++ object below lives outside the jump range (declared
+// before setjmp in the same frame), so no destructor is skipped.
+bool encode_rows(const Image& image, std::vector<std::uint8_t>& out,
+                 std::vector<std::uint8_t>& row) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  if (png == nullptr) return false;
+  png_infop info = png_create_info_struct(png);
+  if (info == nullptr || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_set_write_fn(png, &out, append_bytes, no_flush);
+  png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < image.height; ++y) {
+    const std::uint8_t* src = image.rgba.data() + static_cast<std::size_t>(y) * image.width * 4;
+    for (int x = 0; x < image.width; ++x) {
+      row[3 * x] = src[4 * x];
+      row[3 * x + 1] = src[4 * x + 1];
+      row[3 * x + 2] = src[4 * x + 2];
+    }
+    png_write_row(png, row.data());
+  }
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
+
+bool decode_rows(FILE* file, Image& image) {
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  if (png == nullptr) return false;
+  png_infop info = png_create_info_struct(png);
+  png_bytep* rows = nullptr;
+  if (info == nullptr || setjmp(png_jmpbuf(png))) {
+    std::free(rows);
+    png_destroy_read_struct(&png, &info, nullptr);
+    return false;
+  }
+  png_init_io(png, file);
+  png_read_info(png, info);
+  png_set_expand(png);
+  png_set_strip_16(png);
+  png_set_gray_to_rgb(png);
+  png_set_add_alpha(png, 0xff, PNG_FILLER_AFTER);
+  png_read_update_info(png, info);
+  const int w = static_cast<int>(png_get_image_width(png, info));
+  const int h = static_cast<int>(png_get_image_height(png, info));
+  image.width = w;
+  image.height = h;
+  image.rgba.resize(static_cast<std::size_t>(w) * h * 4);
+  rows = static_cast<png_bytep*>(std::malloc(sizeof(png_bytep) * static_cast<std::size_t>(h)));
+  for (int y = 0; y < h; ++y) rows[y] = image.rgba.data() + static_cast<std::size_t>(y) * w * 4;
+  png_read_image(png, rows);
+  png_read_end(png, nullptr);
+  std::free(rows);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return true;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_png(const Image& image) {
+  if (image.width <= 0 || image.height <= 0 ||
+      image.rgba.size() != static_cast<std::size_t>(image.width) * image.height * 4) {
+    throw std::invalid_argument("encode_png: image size does not match its pixel buffer");
+  }
+  std::vector<std::uint8_t> out;
+  std::vector<std::uint8_t> row(static_cast<std::size_t>(image.width) * 3);
+  if (!encode_rows(image, out, row)) throw std::runtime_error("libpng: encoding failed");
+  return out;
+}
+
+void write_png(const Image& image, const std::filesystem::path& path) {
+  const std::vector<std::uint8_t> bytes = encode_png(image);
+  std::filesystem::path tmp = path;
+  tmp += ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
+    if (!file) throw std::runtime_error("cannot open " + tmp.string() + " for writing");
+    file.write(reinterpret_cast<const char*>(bytes.data()),
+               static_cast<std::streamsize>(bytes.size()));
+    file.flush();
+    if (!file) {
+      file.close();
+      std::filesystem::remove(tmp);
+      throw std::runtime_error("cannot write " + tmp.string());
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("cannot rename " + tmp.string() + " to " + path.string() + ": " +
+                             ec.message());
+  }
+}
+
+Image read_png(const std::filesystem::path& path) {
+  std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(path.c_str(), "rb"), std::fclose);
+  if (!file) throw std::runtime_error("cannot open " + path.string());
+  Image image;
+  if (!decode_rows(file.get(), image))
+    throw std::runtime_error("libpng: cannot decode " + path.string());
+  return image;
+}
+
+}  // namespace stiffmap::output
