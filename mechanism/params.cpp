@@ -35,7 +35,8 @@ Params table1() {
 void validate(const Params& p) {
   auto positive = [](double v, const std::string& what) {
     if (!(v > 0) || !std::isfinite(v))
-      throw std::invalid_argument(what + " = " + std::to_string(v) + " must be positive and finite");
+      throw std::invalid_argument(what + " = " + std::to_string(v) +
+                                  " must be positive and finite");
   };
   positive(p.L0, "L0");
   for (int i = 1; i <= 8; ++i) {
@@ -54,6 +55,14 @@ void validate(const Params& p) {
   if (!(p.poisson > -1 && p.poisson < 0.5))
     throw std::invalid_argument("Poisson ratio = " + std::to_string(p.poisson) +
                                 " must lie in (-1, 0.5)");
+  if (!(p.cursor_min < p.cursor_max))
+    throw std::invalid_argument("cursor_min must be smaller than cursor_max");
+  if (!(p.singular_sin_min >= 0 && p.singular_sin_min < 1))
+    throw std::invalid_argument("singular_sin_min = " + std::to_string(p.singular_sin_min) +
+                                " must lie in [0, 1)");
+  if (!std::isfinite(p.yP) || !std::isfinite(p.load_fx) || !std::isfinite(p.load_fy) ||
+      !std::isfinite(p.load_mz))
+    throw std::invalid_argument("yP and the load at B must be finite");
   if (!(p.actuator_stiffness > 0))
     throw std::invalid_argument("actuator stiffness must be positive (inf = locked)");
 }

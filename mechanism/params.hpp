@@ -14,15 +14,15 @@ struct Link {
 };
 
 struct Params {
-  double L0 = 0;                // m, half the distance O2-O1
-  std::array<Link, 9> link{};   // index 1..8 as in the paper; index 0 unused
-  Link cursor{};                // section of a flexible cursor (length varies, mass 0)
-  double E = 0;                 // Pa
-  double poisson = 0;           // -
-  double shear_coefficient = 0; // -, Timoshenko shear correction factor
-  double yP = 0;                // m, height of the passive chain's fixed side
-  double cursor_min = 0;        // m
-  double cursor_max = 0;        // m
+  double L0 = 0;                 // m, half the distance O2-O1
+  std::array<Link, 9> link{};    // index 1..8 as in the paper; index 0 unused
+  Link cursor{};                 // section of a flexible cursor (length varies, mass 0)
+  double E = 0;                  // Pa
+  double poisson = 0;            // -
+  double shear_coefficient = 0;  // -, Timoshenko shear correction factor
+  double yP = 0;                 // m, height of the passive chain's fixed side
+  double cursor_min = 0;         // m
+  double cursor_max = 0;         // m
   double actuator_stiffness = std::numeric_limits<double>::infinity();  // N m/rad
   double singular_sin_min = 0;  // -, smallest |sin| of a transmission angle accepted
   double load_fx = 0;           // N, at B
@@ -39,7 +39,8 @@ namespace stiffmap::mechanism {
 Params table1();
 
 // Throws std::invalid_argument naming the offending member when a length, mass, area,
-// second moment or modulus is not positive and finite.
+// second moment or modulus is not positive and finite, when cursor_min >= cursor_max, when
+// singular_sin_min is outside [0, 1), or when yP or the load is not finite.
 void validate(const Params& p);
 
 }  // namespace stiffmap::mechanism
