@@ -10,6 +10,7 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitUnreachable = 3;
+inline constexpr int kExitInterrupted = 130;
 
 struct PointArgs {
   double x_mm = 0;
@@ -27,6 +28,9 @@ struct MapArgs {
   int threads = 0;  // 0 = all cores
   bool resume = false;
 };
+
+// `stiffmap map`: the main job.
+int run_map(const compare::Config& config, const compare::Settings& settings, const MapArgs& args);
 
 // `stiffmap point X_MM Y_MM`: the pose, its joints and the results of both models.
 int run_point(const compare::Config& config, const compare::Settings& settings,

@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
 
   app::MapArgs map;
   auto* map_cmd = cli.add_subcommand(
-      "map", "map both models over a grid of the workspace (not built yet: issue 6)");
+      "map", "map both models over a grid of the workspace: map.csv, timings.csv, summary.json");
   map_cmd->add_option("--region", map.region, "rectangle mapped, XMIN:XMAX,YMIN:YMAX in mm")
       ->capture_default_str();
   map_cmd->add_option("--step", map.step_mm, "grid step in mm (both ends included)")
@@ -119,7 +119,7 @@ int main(int argc, char** argv) {
       }
       return app::run_point(config, settings, point);
     }
-    if (map_cmd->parsed()) return not_built("map", 6);
+    if (map_cmd->parsed()) return app::run_map(config, settings, map);
     if (converge_cmd->parsed()) return not_built("converge", 6);
     if (study_cmd->parsed()) return not_built("study", 6);
     if (render_cmd->parsed()) return not_built("render", 7);

@@ -1,0 +1,82 @@
+#include <iostream>
+#include <stdexcept>
+
+#include "app/commands.hpp"
+#include "compare/map.hpp"
+
+namespace stiffmap::app {
+namespace {
+
+compare::Selection parse_selection(const std::string& models, const std::string& variants) {
+  compare::Selection s;
+  s.model[0] = s.model[1] = s.variant[0] = s.variant[1] = false;
+  auto each = [](const std::string& list, auto f) {
+    std::size_t a = 0;
+    while (a <= list.size()) {
+      const std::size_t b = std::min(list.find(',', a), list.size());
+      f(list.substr(a, b - a));
+      a = b + 1;
+    }
+  };
+  each(models, [&](const std::string& m) {
+    if (m == "lumped")
+      s.model[0] = true;
+    else if (m == "fe")
+      s.model[1] = true;
+    else if (m == "both")
+      s.model[0] = s.model[1] = true;
+    else
+      throw std::invalid_argument("--model " + models + ": \"" + m +
+                                  "\" is not one of lumped, fe, both");
+  });
+  each(variants, [&](const std::string& v) {
+    if (v == "passive")
+      s.variant[0] = true;
+    else if (v == "no_passive")
+      s.variant[1] = true;
+    else if (v == "both")
+      s.variant[0] = s.variant[1] = true;
+    else
+      throw std::invalid_argument("--variant " + variants + ": \"" + v +
+                                  "\" is not one of passive, no_passive, both");
+  });
+  return s;
+}
+
+}  // namespace
+
+int run_map(const compare::Config& config, const compare::Settings& settings, const MapArgs& args) {
+  compare::MapOptions o;
+  try {
+    o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
+    o.selection = parse_selection(args.models, args.variants);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "stiffmap map: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  o.grid_spec = "--region " + args.region +
+                (args.grid.empty() ? " --step " + std::to_string(args.step_mm) + " mm"
+                                   : " --grid " + args.grid);
+  o.threads = args.threads;
+  o.out_dir = args.out;
+  o.resume = args.resume;
+  compare::MapOutcome r;
+  try {
+    r = compare::run_map(config, settings, o);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "stiffmap map: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  if (!r.complete) {
+    std::cerr << "stiffmap map: interrupted: " << r.poses_written << " of " << r.poses
+              << " poses written to " << args.out << "; continue with `stiffmap map --resume` "
+              << "and the same options\n";
+    return kExitInterrupted;
+  }
+  const auto& c = r.summary["counts"];
+  std::cout << "stiffmap map: " << r.poses << " poses (" << c["reachable"].get<std::size_t>()
+            << " reachable) in " << r.seconds << " s; results in " << args.out << "/\n";
+  return kExitOk;
+}
+
+}  // namespace stiffmap::app

@@ -1,0 +1,102 @@
+#include "compare/evaluate.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "lumped/model.hpp"
+#include "mechanism/kinematics.hpp"
+
+namespace stiffmap::compare {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// A lumped evaluation takes about a microsecond: repeat it until the total is well above the
+// clock's resolution and overhead, and report the mean.
+template <class F>
+double timed_mean(F&& f) {
+  constexpr double min_total = 20e-6;
+  int n = 0;
+  const auto t0 = Clock::now();
+  double total = 0;
+  do {
+    f();
+    ++n;
+    total = seconds_since(t0);
+  } while (total < min_total && n < 1000);
+  return total / n;
+}
+
+template <class R>
+void copy_lumped(const R& res, VariantResult& out) {
+  constexpr int n = R::dof;
+  out.computed = true;
+  out.deflection.setZero();
+  out.deflection.head<n>() = res.deflection;
+  out.compliance.setZero();
+  out.compliance.template topLeftCorner<n, n>() = res.compliance;
+  out.frequencies_hz.assign(res.frequencies_hz.data(), res.frequencies_hz.data() + n);
+  out.platform_modes = Eigen::MatrixXd::Zero(3, n);
+  out.platform_modes.topRows(n) = res.modes;
+}
+
+}  // namespace
+
+double relative(double a, double b) {
+  if (!std::isfinite(a) || !std::isfinite(b) || b == 0)
+    return std::numeric_limits<double>::quiet_NaN();
+  return (a - b) / std::abs(b);
+}
+
+struct Evaluator::Impl {
+  Impl(const Settings& s, Selection sel) : settings(s), selection(sel), lumped(s.mech, s.lumped) {}
+
+  Settings settings;
+  Selection selection;
+  lumped::Model lumped;
+  lumped::Data lumped_data;
+};
+
+Evaluator::Evaluator(const Settings& settings, Selection selection)
+    : impl_(std::make_unique<Impl>(settings, selection)) {}
+Evaluator::~Evaluator() = default;
+Evaluator::Evaluator(Evaluator&&) noexcept = default;
+Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
+
+PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool /*warm*/) {
+  Impl& m = *impl_;
+  PoseResult out;
+  out.x_mm = x_mm;
+  out.y_mm = y_mm;
+  const mechanism::Pose pose{x_mm * 1e-3, y_mm * 1e-3, 0.0};
+  out.reason = mechanism::workspace_check(m.lumped.mech, m.lumped_data.mech, pose);
+  if (out.reason != mechanism::Reason::Reachable) return out;
+  const auto& md = m.lumped_data.mech;
+  out.joints = {md.q1, md.q2, md.phi, md.cursor_length};
+
+  if (m.selection.model[0]) {
+    if (m.selection.variant[0]) {
+      auto& r = out.at(ModelKind::Lumped, VariantKind::Passive);
+      r.seconds =
+          timed_mean([&] { lumped::evaluate(m.lumped, m.lumped_data, lumped::Variant::Passive); });
+      copy_lumped(m.lumped_data.passive, r);
+      r.k7 = m.lumped_data.k7;
+    }
+    if (m.selection.variant[1]) {
+      auto& r = out.at(ModelKind::Lumped, VariantKind::NoPassive);
+      r.seconds = timed_mean(
+          [&] { lumped::evaluate(m.lumped, m.lumped_data, lumped::Variant::NoPassive); });
+      copy_lumped(m.lumped_data.no_passive, r);
+    }
+  }
+  return out;
+}
+
+Evaluator::FeShape Evaluator::fe_shape(VariantKind) const { return {}; }
+
+}  // namespace stiffmap::compare

@@ -1,0 +1,99 @@
+#pragma once
+// One pose through every model and variant asked for, into plain results that the point
+// report, the map and the studies share.
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "compare/config.hpp"
+#include "mechanism/reason.hpp"
+
+namespace stiffmap::compare {
+
+enum class ModelKind { Lumped = 0, Fe = 1 };
+enum class VariantKind { Passive = 0, NoPassive = 1 };
+
+inline const char* name(ModelKind m) { return m == ModelKind::Lumped ? "lumped" : "fe"; }
+inline const char* name(VariantKind v) {
+  return v == VariantKind::Passive ? "passive" : "no_passive";
+}
+// Pose coordinates of a variant: (x_B, y_B, theta_B) with the passive chain, (x_B, y_B) without.
+inline int pose_dofs(VariantKind v) { return v == VariantKind::Passive ? 3 : 2; }
+
+struct Selection {
+  bool model[2] = {true, true};
+  bool variant[2] = {true, true};
+};
+
+// FE cost per stage, s.
+struct FeStages {
+  double mesh = 0, assemble = 0, factor = 0, statics = 0, eigen = 0;
+};
+
+struct VariantResult {
+  bool computed = false;  // false: not asked, unreachable, or failed (then `error` says why)
+  std::string error;
+  Eigen::Vector3d deflection = Eigen::Vector3d::Zero();  // m, m, rad (rad 0 without chain)
+  Eigen::Matrix3d compliance = Eigen::Matrix3d::Zero();  // top-left 2x2 without chain
+  std::vector<double> frequencies_hz;                    // ascending
+  Eigen::MatrixXd platform_modes;  // 3 x modes: (x_B m, y_B m, theta_B rad) of each mode
+  // FE only: index of the FE mode paired with each lumped mode, its MAC, each FE mode's share.
+  std::vector<int> matched_to_lumped;
+  std::vector<double> mac;
+  std::vector<double> platform_share;
+  int dofs = 0;
+  int elements = 0;
+  double k7 = 0;  // lumped passive only, N m/rad
+  double seconds = 0;
+  FeStages stages;
+};
+
+struct Joints {
+  double q1 = 0, q2 = 0, phi = 0, cursor_length = 0;  // rad, rad, rad, m
+};
+
+struct PoseResult {
+  double x_mm = 0, y_mm = 0;
+  mechanism::Reason reason = mechanism::Reason::Reachable;
+  Joints joints;
+  std::array<std::array<VariantResult, 2>, 2> r;  // [model][variant]
+  VariantResult& at(ModelKind m, VariantKind v) {
+    return r[static_cast<int>(m)][static_cast<int>(v)];
+  }
+  const VariantResult& at(ModelKind m, VariantKind v) const {
+    return r[static_cast<int>(m)][static_cast<int>(v)];
+  }
+};
+
+// Per-thread evaluator: owns the preallocated data of every model, so that pose after pose
+// reuses meshes, patterns and factorizations. `warm` lets the FE eigen solve start from the
+// previous pose's modes.
+class Evaluator {
+ public:
+  Evaluator(const Settings& settings, Selection selection);
+  ~Evaluator();
+  Evaluator(Evaluator&&) noexcept;
+  Evaluator& operator=(Evaluator&&) noexcept;
+
+  PoseResult evaluate(double x_mm, double y_mm, bool warm = false);
+
+  // After evaluate(): node coordinates, element connectivity and mode shapes of the last FE
+  // solve of a variant, for drawing (empty when the FE did not run).
+  struct FeShape {
+    std::vector<Eigen::Vector2d> nodes;
+    std::vector<std::pair<int, int>> elements;
+    Eigen::MatrixXd modes;  // (3 * nodes) x k: u_x, u_y, r_z of every node
+  };
+  FeShape fe_shape(VariantKind v) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Relative difference (a - b) / |b|; NaN when b is 0 or either is not finite.
+double relative(double a, double b);
+
+}  // namespace stiffmap::compare

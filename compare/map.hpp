@@ -1,0 +1,43 @@
+#pragma once
+// `stiffmap map`: every pose of a grid through the selected models and variants, in parallel,
+// into map.csv, timings.csv and summary.json (and the figures), resumable after an interrupt.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "compare/config.hpp"
+#include "compare/evaluate.hpp"
+#include "compare/grid.hpp"
+
+namespace stiffmap::compare {
+
+struct MapOptions {
+  Grid grid;
+  std::string grid_spec;  // as the user gave it (region, step or grid), for the summary
+  Selection selection;
+  int threads = 0;  // 0 = all cores
+  std::string out_dir = "results";
+  bool resume = false;
+  bool progress = true;
+  bool figures = true;
+};
+
+struct MapOutcome {
+  bool complete = false;
+  bool interrupted = false;
+  std::size_t poses = 0;           // in the grid
+  std::size_t poses_written = 0;   // rows in map.csv
+  std::size_t poses_computed = 0;  // this run (the rest came from --resume)
+  double seconds = 0;
+  nlohmann::json summary;
+};
+
+// Throws std::invalid_argument for a --resume that does not match the folder's results.
+MapOutcome run_map(const Config& config, const Settings& settings, const MapOptions& options);
+
+// Statistics of map.csv's error columns and timing medians, as summary.json reports them.
+nlohmann::json summarize(const std::string& map_csv, const std::string& timings_csv);
+
+// Software versions and the machine, for the summary.
+nlohmann::json environment(int threads);
+
+}  // namespace stiffmap::compare
