@@ -1,0 +1,241 @@
+#include "fem/eigen_solver.hpp"
+
+#include <Spectra/SymGEigsShiftSolver.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <sstream>
+#include <vector>
+
+namespace stiffmap::fem {
+
+namespace {
+
+bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() && a.nonZeros() == b.nonZeros() &&
+         a.isCompressed() && b.isCompressed() &&
+         std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, b.outerIndexPtr()) &&
+         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
+}
+
+// Spectra OpType concept: y = (K - sigma M)^{-1} x with a CHOLMOD factor kept across shifts
+// and across solves (numeric refactorization only).
+class ShiftInvertOp {
+ public:
+  using Scalar = double;
+
+  ShiftInvertOp(Cholesky& chol, SparseMatrix& A) : chol_(chol), A_(A) {}
+
+  void bind(const SparseMatrix& K, const SparseMatrix& M) {
+    K_ = &K;
+    M_ = &M;
+    shared_ = same_pattern(K, M);
+    if (shared_ && !same_pattern(A_, K)) A_ = K;
+    valid_ = false;
+  }
+
+  Eigen::Index rows() const { return K_->rows(); }
+  Eigen::Index cols() const { return K_->cols(); }
+
+  void set_shift(double sigma) {
+    if (valid_ && sigma == sigma_) return;
+    sigma_ = sigma;
+    if (shared_) {
+      const double* k = K_->valuePtr();
+      const double* m = M_->valuePtr();
+      double* a = A_.valuePtr();
+      for (Eigen::Index i = 0; i < A_.nonZeros(); ++i) a[i] = k[i] - sigma * m[i];
+    } else {
+      A_ = *K_ - sigma * *M_;
+      A_.makeCompressed();
+    }
+    status_ = chol_.factorize(A_);
+    valid_ = status_.ok();
+  }
+
+  void perform_op(const double* x_in, double* y_out) const { chol_.solve(x_in, y_out); }
+
+  const Status& status() const { return status_; }
+
+ private:
+  Cholesky& chol_;
+  SparseMatrix& A_;
+  const SparseMatrix* K_ = nullptr;
+  const SparseMatrix* M_ = nullptr;
+  bool shared_ = false;
+  bool valid_ = false;
+  double sigma_ = 0.0;
+  Status status_;
+};
+
+// Spectra BOpType concept: y = M x (full symmetric storage).
+class MassOp {
+ public:
+  using Scalar = double;
+  explicit MassOp(const SparseMatrix& M) : M_(M) {}
+  Eigen::Index rows() const { return M_.rows(); }
+  Eigen::Index cols() const { return M_.cols(); }
+  void perform_op(const double* x_in, double* y_out) const {
+    Eigen::Map<const Eigen::VectorXd> x(x_in, M_.cols());
+    Eigen::Map<Eigen::VectorXd> y(y_out, M_.rows());
+    y.noalias() = M_ * x;
+  }
+
+ private:
+  const SparseMatrix& M_;
+};
+
+// Ascending order and a deterministic sign (largest component positive).
+void finish(Modes& out) {
+  const Eigen::Index k = out.eigenvalues.size();
+  std::vector<int> order(k);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return out.eigenvalues[a] < out.eigenvalues[b]; });
+  Eigen::VectorXd values(k);
+  Eigen::MatrixXd shapes(out.shapes.rows(), k);
+  for (Eigen::Index j = 0; j < k; ++j) {
+    values[j] = out.eigenvalues[order[j]];
+    shapes.col(j) = out.shapes.col(order[j]);
+    Eigen::Index i = 0;
+    shapes.col(j).cwiseAbs().maxCoeff(&i);
+    if (shapes(i, j) < 0.0) shapes.col(j) *= -1.0;
+  }
+  out.eigenvalues = std::move(values);
+  out.shapes = std::move(shapes);
+}
+
+}  // namespace
+
+Eigen::VectorXd Modes::frequencies_hz() const {
+  return eigenvalues.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
+}
+
+struct EigenSolver::Impl {
+  Cholesky chol;
+  SparseMatrix A;
+  ShiftInvertOp op;
+  Eigen::VectorXd start;
+  explicit Impl(CholeskyOptions o) : chol(o), op(chol, A) {}
+};
+
+EigenSolver::EigenSolver(CholeskyOptions options) : impl_(std::make_unique<Impl>(options)) {}
+EigenSolver::~EigenSolver() = default;
+EigenSolver::EigenSolver(EigenSolver&&) noexcept = default;
+EigenSolver& EigenSolver::operator=(EigenSolver&&) noexcept = default;
+const Cholesky& EigenSolver::cholesky() const { return impl_->chol; }
+
+Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
+                          const EigenOptions& options, Modes& out) {
+  const int n = static_cast<int>(Kr.rows());
+  const int k = options.num_modes;
+  if (Kr.rows() != Kr.cols() || Mr.rows() != n || Mr.cols() != n || k < 1 || k > n)
+    return Status::failure(StatusCode::InvalidArgument,
+                           "EigenSolver: need square K_r, M_r of equal size and 1 <= k <= n");
+  int ncv = options.ncv > 0 ? options.ncv : std::max(2 * k + 1, k + 8);
+  ncv = std::min(ncv, n);
+  if (n <= options.dense_below || ncv <= k) return solve_dense_eigen(Kr, Mr, k, out);
+
+  ShiftInvertOp& op = impl_->op;
+  op.bind(Kr, Mr);
+  std::vector<double> tried;
+  double sigma = options.shift;
+  if (std::isnan(sigma)) {
+    // sigma = 0 if K_r is positive definite (the factor is then that of K_r itself), else a
+    // small negative multiple of min_j K_jj / M_jj, an upper bound of the lowest eigenvalue.
+    op.set_shift(0.0);
+    tried.push_back(0.0);
+    if (op.status().ok()) {
+      sigma = 0.0;
+    } else {
+      double bound = INFINITY;
+      for (int j = 0; j < n; ++j) {
+        const double m = Mr.coeff(j, j);
+        if (m > 0.0) bound = std::min(bound, std::abs(Kr.coeff(j, j)) / m);
+      }
+      if (!std::isfinite(bound) || bound <= 0.0) bound = 1.0;
+      for (double f : {1e-8, 1e-6, 1e-4, 1e-2}) {
+        sigma = -f * bound;
+        op.set_shift(sigma);
+        tried.push_back(sigma);
+        if (op.status().ok()) break;
+      }
+    }
+  } else {
+    op.set_shift(sigma);
+    tried.push_back(sigma);
+  }
+  auto shifts = [&] {
+    std::ostringstream s;
+    for (std::size_t i = 0; i < tried.size(); ++i) s << (i ? ", " : "") << tried[i];
+    return s.str();
+  };
+  if (!op.status().ok())
+    return Status::failure(op.status().code,
+                           "EigenSolver: K - sigma M not factorizable for sigma in {" + shifts() +
+                               "}: " + op.status().message);
+
+  const bool warm = options.start && options.start->rows() == n && options.start->cols() > 0;
+  if (warm) impl_->start = options.start->rowwise().sum();
+  MassOp bop(Mr);
+  std::ostringstream attempts;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    try {
+      Spectra::SymGEigsShiftSolver<ShiftInvertOp, MassOp, Spectra::GEigsMode::ShiftInvert> eigs(
+          op, bop, k, ncv, sigma);
+      if (warm && impl_->start.allFinite() && impl_->start.norm() > 0.0)
+        eigs.init(impl_->start.data());
+      else
+        eigs.init();
+      const Eigen::Index nconv =
+          eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance);
+      if (!op.status().ok()) return op.status();
+      if (eigs.info() == Spectra::CompInfo::Successful && nconv >= k) {
+        out.eigenvalues = eigs.eigenvalues();
+        out.shapes = eigs.eigenvectors();
+        out.shift = sigma;
+        out.operations = eigs.num_operations();
+        out.restarts = eigs.num_iterations();
+        if (!out.eigenvalues.allFinite() || !out.shapes.allFinite())
+          return Status::failure(StatusCode::NumericalIssue, "EigenSolver: non-finite result");
+        finish(out);
+        return Status::success();
+      }
+      attempts << (attempt ? "; " : "") << "ncv=" << ncv << " maxit=" << options.max_iterations
+               << " tol=" << options.tolerance << ": " << nconv << " of " << k << " converged";
+    } catch (const std::exception& e) {
+      attempts << (attempt ? "; " : "") << "ncv=" << ncv << ": " << e.what();
+    }
+    if (ncv == n) break;
+    ncv = std::min(n, 2 * ncv);
+  }
+  return Status::failure(StatusCode::NoConvergence,
+                         "EigenSolver: Lanczos did not converge with sigma=" +
+                             std::to_string(sigma) + " (" + attempts.str() + ")");
+}
+
+Status solve_dense_eigen(const SparseMatrix& Kr, const SparseMatrix& Mr, int num_modes,
+                         Modes& out) {
+  const Eigen::Index n = Kr.rows();
+  if (Kr.cols() != n || Mr.rows() != n || Mr.cols() != n || num_modes < 1 || num_modes > n)
+    return Status::failure(StatusCode::InvalidArgument,
+                           "solve_dense_eigen: need square K_r, M_r of equal size and 1 <= k <= n");
+  const Eigen::MatrixXd K = Eigen::MatrixXd(Kr).selfadjointView<Eigen::Lower>();
+  const Eigen::MatrixXd M = Eigen::MatrixXd(Mr).selfadjointView<Eigen::Lower>();
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(K, M);
+  if (es.info() != Eigen::Success)
+    return Status::failure(StatusCode::NotPositiveDefinite,
+                           "solve_dense_eigen: M is not positive definite or QR did not converge");
+  out.eigenvalues = es.eigenvalues().head(num_modes);
+  out.shapes = es.eigenvectors().leftCols(num_modes);
+  out.shift = 0.0;
+  out.operations = 0;
+  out.restarts = 0;
+  finish(out);
+  return Status::success();
+}
+
+}  // namespace stiffmap::fem

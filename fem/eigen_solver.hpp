@@ -1,0 +1,62 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <limits>
+#include <memory>
+
+#include "fem/cholesky.hpp"
+#include "fem/system.hpp"
+
+namespace stiffmap::fem {
+
+struct EigenOptions {
+  int num_modes = 6;
+  // Shift sigma of (K - sigma M)^{-1} M. Default (NaN): 0 when K_r is positive definite, else a
+  // small negative value (rigid-body modes); see docs/fem.md.
+  double shift = std::numeric_limits<double>::quiet_NaN();
+  int ncv = 0;  // Lanczos basis size; 0: min(n, max(2 k + 1, k + 8))
+  int max_iterations = 1000;
+  double tolerance = 1e-10;  // Spectra's relative Ritz residual tolerance
+  // Warm start: previous M-normalised reduced modes (columns) of a model of the same topology;
+  // their sum starts the Lanczos process. Ignored if null or of the wrong size.
+  const Eigen::MatrixXd* start = nullptr;
+  // Systems with at most this many reduced DOFs go to the dense solver.
+  int dense_below = 0;
+};
+
+struct Modes {
+  Eigen::VectorXd eigenvalues;  // lambda = omega^2 [rad^2/s^2], ascending
+  Eigen::MatrixXd shapes;       // reduced DOFs, columns M_r-orthonormal
+  double shift = 0.0;           // sigma actually used (sparse path)
+  long operations = 0;          // applications of (K - sigma M)^{-1} M
+  long restarts = 0;            // Lanczos restarts
+
+  Eigen::VectorXd frequencies_hz() const;  // sqrt(max(lambda, 0)) / 2 pi
+};
+
+// Lowest eigenpairs of K_r x = lambda M_r x by Spectra's SymGEigsShiftSolver in shift-invert
+// mode, with (K_r - sigma M_r)^{-1} applied through CHOLMOD (symbolic analysis reused across
+// calls while the pattern is unchanged).
+class EigenSolver {
+ public:
+  explicit EigenSolver(CholeskyOptions options = {});
+  ~EigenSolver();
+  EigenSolver(EigenSolver&&) noexcept;
+  EigenSolver& operator=(EigenSolver&&) noexcept;
+
+  Status solve(const SparseMatrix& Kr, const SparseMatrix& Mr, const EigenOptions& options,
+               Modes& out);
+  Status solve(const System& system, const EigenOptions& options, Modes& out) {
+    return solve(system.Kr(), system.Mr(), options, out);
+  }
+  const Cholesky& cholesky() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Dense path (Eigen's GeneralizedSelfAdjointEigenSolver): all eigenpairs, the lowest k kept.
+Status solve_dense_eigen(const SparseMatrix& Kr, const SparseMatrix& Mr, int num_modes, Modes& out);
+
+}  // namespace stiffmap::fem

@@ -1,0 +1,36 @@
+#include "fem/static_solver.hpp"
+
+namespace stiffmap::fem {
+
+StaticSolver::StaticSolver(CholeskyOptions options) : chol_(options) {}
+
+Status StaticSolver::factorize(const System& system) {
+  Status s = chol_.factorize(system.Kr());
+  if (s.code == StatusCode::Mechanism) {
+    const std::string motion = system.describe(chol_.null_vector());
+    if (!motion.empty()) s.message += "; free motion: " + motion;
+  }
+  return s;
+}
+
+Status StaticSolver::solve(const System& system, const Eigen::Ref<const Eigen::MatrixXd>& F,
+                           Eigen::Ref<Eigen::MatrixXd> U) {
+  if (F.rows() != system.num_full() || U.rows() != system.num_full() || U.cols() != F.cols())
+    return Status::failure(StatusCode::InvalidArgument, "StaticSolver::solve: size mismatch");
+  fr_.resize(system.num_reduced(), F.cols());
+  qr_.resize(system.num_reduced(), F.cols());
+  system.reduce(F, fr_);
+  Status s = chol_.solve(fr_, qr_);
+  if (!s) return s;
+  system.expand(qr_, U);
+  return s;
+}
+
+Status StaticSolver::compute(const System& system, const Eigen::Ref<const Eigen::MatrixXd>& F,
+                             Eigen::Ref<Eigen::MatrixXd> U) {
+  Status s = factorize(system);
+  if (!s) return s;
+  return solve(system, F, U);
+}
+
+}  // namespace stiffmap::fem

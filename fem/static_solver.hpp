@@ -1,0 +1,34 @@
+#pragma once
+
+#include <Eigen/Core>
+
+#include "fem/cholesky.hpp"
+#include "fem/system.hpp"
+
+namespace stiffmap::fem {
+
+// K_r q = T^T F for several load cases (columns of F), then U = T q at every full DOF.
+// factorize() reuses the symbolic analysis while the pattern of K_r is unchanged, which is
+// always the case for one System.
+class StaticSolver {
+ public:
+  explicit StaticSolver(CholeskyOptions options = {});
+
+  // On a mechanism the message names the free motion (largest components of the null vector).
+  Status factorize(const System& system);
+  // F: num_full x cases (loads on full DOFs), U: num_full x cases.
+  Status solve(const System& system, const Eigen::Ref<const Eigen::MatrixXd>& F,
+               Eigen::Ref<Eigen::MatrixXd> U);
+  // factorize() then solve().
+  Status compute(const System& system, const Eigen::Ref<const Eigen::MatrixXd>& F,
+                 Eigen::Ref<Eigen::MatrixXd> U);
+
+  const Cholesky& cholesky() const { return chol_; }
+  const Eigen::MatrixXd& reduced_solution() const { return qr_; }
+
+ private:
+  Cholesky chol_;
+  Eigen::MatrixXd fr_, qr_;
+};
+
+}  // namespace stiffmap::fem

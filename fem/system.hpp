@@ -1,0 +1,46 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "fem/assembly.hpp"
+#include "fem/dof_map.hpp"
+#include "fem/model.hpp"
+
+namespace stiffmap::fem {
+
+// Per-topology workspace (the "Data" of a Model): full K and M, the constraint matrix T, the
+// reduced K_r = T^T K T and M_r = T^T M T, all with patterns fixed at construction. update()
+// recomputes every value for the model's current configuration without allocating. One per
+// thread.
+class System {
+ public:
+  explicit System(const Model& model);
+
+  void update(const Model& model);
+
+  const SparseMatrix& K() const { return K_; }
+  const SparseMatrix& M() const { return M_; }
+  const SparseMatrix& T() const { return T_; }  // full x reduced
+  const SparseMatrix& Kr() const { return Kr_; }
+  const SparseMatrix& Mr() const { return Mr_; }
+  const DofMap& dof_map() const { return dofs_; }
+  int num_full() const { return dofs_.num_full(); }
+  int num_reduced() const { return dofs_.num_reduced(); }
+
+  // f_r = T^T f (loads on slave DOFs are carried to their masters; loads on fixed DOFs vanish).
+  void reduce(const Eigen::Ref<const Eigen::MatrixXd>& f, Eigen::Ref<Eigen::MatrixXd> fr) const;
+  // u = T q: displacements or mode shapes at every node.
+  void expand(const Eigen::Ref<const Eigen::MatrixXd>& q, Eigen::Ref<Eigen::MatrixXd> u) const;
+  // The largest components of a reduced vector, e.g. "node 4 u_y (+1.00), node 5 u_y (+0.50)".
+  std::string describe(const Eigen::VectorXd& q) const;
+
+ private:
+  Assembler assembler_;
+  DofMap dofs_;
+  SparseMatrix K_, M_, T_, Tt_, KT_, MT_, Kr_, Mr_;
+  std::vector<int> t_from_tt_;  // value index in T_ of each value of Tt_
+  Eigen::VectorXd work_full_, work_red_;
+};
+
+}  // namespace stiffmap::fem
