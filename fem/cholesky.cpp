@@ -77,7 +77,8 @@ class Factor : public Decomposition {
     B.z = nullptr;
     B.xtype = CHOLMOD_REAL;
     B.dtype = CHOLMOD_DOUBLE;
-    cholmod_solve2(CHOLMOD_A, L(), &B, nullptr, &x_, nullptr, &y_, &e_, &const_cast<Factor*>(this)->cholmod());
+    cholmod_solve2(CHOLMOD_A, L(), &B, nullptr, &x_, nullptr, &y_, &e_,
+                   &const_cast<Factor*>(this)->cholmod());
     const double* r = static_cast<const double*>(x_->x);
     std::copy(r, r + B.nzmax, out);
   }

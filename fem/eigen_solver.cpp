@@ -174,9 +174,10 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
     return s.str();
   };
   if (!op.status().ok())
-    return Status::failure(op.status().code,
-                           "EigenSolver: K - sigma M not factorizable for sigma in {" + shifts() +
-                               "}: " + op.status().message);
+    return Status::failure(
+        op.status().code,
+        "EigenSolver: K - sigma M not factorizable for sigma in {" + shifts() +
+            "} (sigma must lie below the lowest eigenvalue): " + op.status().message);
 
   const bool warm = options.start && options.start->rows() == n && options.start->cols() > 0;
   if (warm) impl_->start = options.start->rowwise().sum();
