@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -242,6 +243,12 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
   InterruptGuard guard;
   std::string failure;
   std::size_t computed = 0;
+  std::atomic<std::size_t> poses_done{0};
+  std::atomic<bool> stopped{false};
+  auto stop_now = [&] {
+    if (o.stop && !stopped && o.stop(poses_done.load())) stopped = true;
+    return stopped || InterruptGuard::requested();
+  };
 
 #pragma omp parallel num_threads(threads) reduction(+ : computed)
   {
@@ -256,13 +263,13 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
     mechanism::Data mdata;
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t k = 0; k < todo.size(); ++k) {
-      if (!ev || InterruptGuard::requested()) continue;
+      if (!ev || stop_now()) continue;
       const std::size_t iy = todo[k];
       std::string text, ttext;
       bool previous_reachable = false;
       bool whole = true;
       for (std::size_t ix = 0; ix < nx; ++ix) {
-        if (InterruptGuard::requested()) {
+        if (stop_now()) {
           whole = false;
           break;
         }
@@ -277,6 +284,7 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
         text += result_row(layout, p) + "\n";
         ttext += timing_row(layout, p, ik) + "\n";
         progress.add();
+        ++poses_done;
         ++computed;
       }
       if (whole) {
@@ -300,7 +308,7 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
   out.poses_written = written_lines * nx;
   out.poses_computed = computed;
   out.complete = written_lines == ny;
-  out.interrupted = InterruptGuard::requested();
+  out.interrupted = stopped || InterruptGuard::requested();
   out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
 
   nlohmann::json summary = summarize(csv, tcsv);

@@ -1,6 +1,7 @@
 #pragma once
 // `stiffmap map`: every pose of a grid through the selected models and variants, in parallel,
 // into map.csv, timings.csv and summary.json (and the figures), resumable after an interrupt.
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -19,6 +20,8 @@ struct MapOptions {
   bool resume = false;
   bool progress = true;
   bool figures = true;
+  // Asked between poses, besides SIGINT/SIGTERM: true stops the run as an interrupt would.
+  std::function<bool(std::size_t poses_done)> stop;
 };
 
 struct MapOutcome {

@@ -1,0 +1,190 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "compare/files.hpp"
+#include "compare/map.hpp"
+#include "compare/table.hpp"
+#include "mechanism/kinematics.hpp"
+
+namespace fs = std::filesystem;
+using namespace stiffmap;
+using namespace stiffmap::compare;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  fs::path d =
+      fs::temp_directory_path() / ("stiffmap_map_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+// A small grid that crosses the workspace boundary, so both reachable and unreachable rows occur.
+MapOptions small(const fs::path& dir, int threads = 1) {
+  MapOptions o;
+  o.grid = make_grid("-350:350,350:700", 5, "8x6");
+  o.grid_spec = "test";
+  o.threads = threads;
+  o.out_dir = dir.string();
+  o.progress = false;
+  o.figures = false;
+  return o;
+}
+
+struct MapRun {
+  CsvTable map, timings;
+  nlohmann::json summary;
+  std::string map_text;
+};
+
+MapRun run(const MapOptions& o) {
+  const Config config = Config::defaults();
+  run_map(config, settings(config), o);
+  MapRun r;
+  r.map_text = read_file((fs::path(o.out_dir) / "map.csv").string());
+  r.map = parse_csv(r.map_text);
+  r.timings = parse_csv(read_file((fs::path(o.out_dir) / "timings.csv").string()));
+  r.summary = nlohmann::json::parse(read_file((fs::path(o.out_dir) / "summary.json").string()));
+  return r;
+}
+
+}  // namespace
+
+TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
+  const auto dir = scratch("rows");
+  const auto o = small(dir);
+  const MapRun r = run(o);
+  ASSERT_EQ(r.map.rows.size(), o.grid.size());
+  const Config config = Config::defaults();
+  const Settings s = settings(config);
+  Evaluator ev(s, o.selection);
+  mechanism::Model mech(s.mech);
+  mechanism::Data data;
+  const TableLayout layout{o.selection, s.fe.modes, s.mech.link[5].length};
+  std::size_t reachable = 0;
+  for (std::size_t k = 0; k < o.grid.size(); ++k) {
+    const double x = o.grid.x(k), y = o.grid.y(k);
+    EXPECT_EQ(r.map.number(k, r.map.column("x_mm")), x);
+    EXPECT_EQ(r.map.number(k, r.map.column("y_mm")), y);
+    const auto reason = mechanism::workspace_check(mech, data, {x * 1e-3, y * 1e-3, 0});
+    EXPECT_EQ(r.map.rows[k][r.map.column("reason")], mechanism::to_key(reason)) << x << ", " << y;
+    const bool ok = reason == mechanism::Reason::Reachable;
+    reachable += ok;
+    EXPECT_EQ(r.map.number(k, r.map.column("reachable")), ok ? 1.0 : 0.0);
+    const int dy = r.map.column("lumped_passive_dy_m");
+    ASSERT_GE(dy, 0);
+    if (!ok) {
+      EXPECT_TRUE(std::isnan(r.map.number(k, dy))) << "unreachable rows carry empty values";
+      continue;
+    }
+    const PoseResult p = ev.evaluate(x, y);
+    const auto expected =
+        parse_csv(csv_header(result_columns(layout)) + "\n" + result_row(layout, p));
+    for (std::size_t c = 0; c < expected.columns.size(); ++c) {
+      const double a = r.map.number(k, static_cast<int>(c)),
+                   b = expected.number(0, static_cast<int>(c));
+      if (std::isnan(b)) {
+        EXPECT_TRUE(std::isnan(a)) << expected.columns[c];
+      } else {
+        EXPECT_NEAR(a, b, 1e-9 * std::abs(b)) << expected.columns[c] << " at " << x << ", " << y;
+      }
+    }
+    EXPECT_NEAR(r.map.number(k, dy), p.at(ModelKind::Lumped, VariantKind::Passive).deflection(1),
+                0);
+  }
+  EXPECT_GT(reachable, 0u);
+  EXPECT_LT(reachable, o.grid.size());
+  EXPECT_EQ(r.summary["counts"]["reachable"].get<std::size_t>(), reachable);
+}
+
+TEST(Map, ErrorColumnsFollowFromTheValueColumns) {
+  const auto dir = scratch("errors");
+  const MapRun r = run(small(dir));
+  const auto& m = r.map;
+  for (const char* v : {"passive", "no_passive"}) {
+    const std::string V = v;
+    const int lf1 = m.column("lumped_" + V + "_f1_hz"), ff1 = m.column("fe_" + V + "_f1_hz"),
+              err = m.column("err_" + V + "_f1_lowest_rel");
+    if (ff1 < 0) GTEST_SKIP() << "the FE model is not part of the map yet";
+    for (std::size_t k = 0; k < m.rows.size(); ++k) {
+      const double e = m.number(k, err);
+      if (std::isnan(e)) continue;
+      EXPECT_NEAR(e, (m.number(k, lf1) - m.number(k, ff1)) / m.number(k, ff1), 1e-12);
+    }
+  }
+}
+
+TEST(Map, SummaryStatisticsMatchTheCsv) {
+  const auto dir = scratch("summary");
+  const MapRun r = run(small(dir));
+  const auto& m = r.map;
+  std::size_t n_err = 0;
+  for (std::size_t c = 0; c < m.columns.size(); ++c) {
+    if (m.columns[c].rfind("err_", 0) != 0) continue;
+    ++n_err;
+    double mx = 0, sum = 0, sum2 = 0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < m.rows.size(); ++k) {
+      const double v = m.number(k, static_cast<int>(c));
+      if (std::isnan(v)) continue;
+      mx = std::max(mx, std::abs(v));
+      sum += v;
+      sum2 += v * v;
+      ++n;
+    }
+    const auto& s = r.summary["errors"][m.columns[c]];
+    ASSERT_EQ(s["count"].get<std::size_t>(), n);
+    if (!n) continue;
+    EXPECT_EQ(s["max_abs"].get<double>(), mx);
+    EXPECT_NEAR(s["mean"].get<double>(), sum / n, 1e-15 * std::abs(sum / n) + 1e-300);
+    EXPECT_NEAR(s["rms"].get<double>(), std::sqrt(sum2 / n), 1e-15 * std::sqrt(sum2 / n));
+  }
+  EXPECT_EQ(r.summary["counts"]["poses"].get<std::size_t>(), m.rows.size());
+  EXPECT_TRUE(r.summary["complete"].get<bool>());
+  EXPECT_TRUE(r.summary.contains("environment"));
+  EXPECT_TRUE(r.summary["timing_us"].contains("lumped_passive_us_median"));
+}
+
+TEST(Map, OneAndTwoThreadsGiveIdenticalFiles) {
+  const auto d1 = scratch("t1"), d2 = scratch("t2");
+  const MapRun a = run(small(d1, 1));
+  const MapRun b = run(small(d2, 2));
+  EXPECT_EQ(a.map_text, b.map_text);
+}
+
+TEST(Map, InterruptedThenResumedEqualsUninterrupted) {
+  const auto whole = scratch("whole"), parts = scratch("parts");
+  const MapRun a = run(small(whole, 2));
+
+  MapOptions o = small(parts, 2);
+  o.stop = [](std::size_t done) { return done >= 13; };
+  const Config config = Config::defaults();
+  const auto first = run_map(config, settings(config), o);
+  EXPECT_FALSE(first.complete);
+  EXPECT_TRUE(first.interrupted);
+  EXPECT_LT(first.poses_written, o.grid.size());
+  const auto partial = parse_csv(read_file((parts / "map.csv").string()));
+  EXPECT_EQ(partial.rows.size(), first.poses_written) << "finished rows are written";
+
+  o.stop = nullptr;
+  o.resume = true;
+  const auto second = run_map(config, settings(config), o);
+  EXPECT_TRUE(second.complete);
+  EXPECT_EQ(second.poses_computed + first.poses_written, o.grid.size());
+  EXPECT_EQ(read_file((parts / "map.csv").string()), a.map_text);
+}
+
+TEST(Map, ResumeRefusesAnotherConfiguration) {
+  const auto dir = scratch("refuse");
+  MapOptions o = small(dir);
+  o.stop = [](std::size_t done) { return done >= 3; };
+  Config config = Config::defaults();
+  run_map(config, settings(config), o);
+  config.set("material.E_GPa", "70");
+  o.stop = nullptr;
+  o.resume = true;
+  EXPECT_THROW(run_map(config, settings(config), o), std::invalid_argument);
+}
