@@ -96,21 +96,21 @@ void Canvas::polyline(const std::vector<Eigen::Vector2d>& input, const LineStyle
     }
     return;
   }
-  double pattern = 0;
-  for (double d : style.dash) pattern += d;
-  double phase = 0;  // distance into the dash pattern
+  std::size_t k = 0;
+  double remaining = std::max(style.dash[0], 0.5);
   for (std::size_t i = 0; i + 1 < points.size(); ++i) {
     const Eigen::Vector2d a = points[i], b = points[i + 1];
     const double len = (b - a).norm();
     double s = 0;
-    while (s < len) {
-      double within = std::fmod(phase, pattern);
-      std::size_t k = 0;
-      while (within >= style.dash[k]) within -= style.dash[k++];
-      const double step = std::min(style.dash[k] - within, len - s);
+    while (len - s > 1e-9) {
+      const double step = std::min(remaining, len - s);
       if (k % 2 == 0) segment(a + (b - a) * (s / len), a + (b - a) * ((s + step) / len), style);
       s += step;
-      phase += step;
+      remaining -= step;
+      if (remaining <= 1e-9) {
+        k = (k + 1) % style.dash.size();
+        remaining = std::max(style.dash[k], 0.5);
+      }
     }
   }
 }
