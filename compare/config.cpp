@@ -10,6 +10,9 @@
 #include <limits>
 #include <sstream>
 
+#include "mechanism/kinematics.hpp"
+#include "mechanism/model.hpp"
+
 namespace stiffmap::compare {
 namespace {
 
@@ -355,6 +358,33 @@ void flatten(const toml::table& table, const std::string& prefix,
   }
 }
 
+// A geometry under which no horizontal platform pose closes is rejected up front: every
+// command would otherwise report each pose unreachable.
+void check_closes_somewhere(const Config& config, const mechanism::Params& p) {
+  const mechanism::Model model(p);
+  mechanism::Data data;
+  const double reach = p.L0 + p.link[1].length + p.link[2].length + p.link[5].length;
+  constexpr int n = 80;
+  for (int iy = 1; iy <= n; ++iy)
+    for (int ix = 0; ix <= n; ++ix) {
+      const double x = -reach + 2 * reach * ix / n, y = p.yP + reach * iy / n;
+      if (mechanism::workspace_check(model, data, {x, y, 0}) == mechanism::Reason::Reachable)
+        return;
+    }
+  std::string msg =
+      "the geometry cannot close anywhere: no pose with the platform horizontal is reachable "
+      "with";
+  for (const char* k : {"geometry.L0_mm", "links.l1.length_mm", "links.l2.length_mm",
+                        "links.l3.length_mm", "links.l4.length_mm", "links.l5.half_length_mm",
+                        "links.l7.length_mm", "workspace.cursor_min_mm", "workspace.cursor_max_mm"})
+    msg += std::string(" ") + k + " = " + format_value(config.get(k)) + ",";
+  msg.back() = ';';
+  msg +=
+      " lengthen the links (each limb needs |L1 - L2| <= |B1 - O1| <= L1 + L2) or widen the "
+      "cursor range";
+  throw ConfigError(msg);
+}
+
 }  // namespace
 
 Config Config::defaults() {
@@ -467,6 +497,12 @@ Settings settings(const Config& config) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError(std::string("configuration rejected: ") + e.what());
   }
+  if (s.mech.link[7].length != s.mech.link[8].length)
+    throw ConfigError(
+        "links.l7.length_mm = " + format_value(config.get("links.l7.length_mm")) +
+        " and links.l8.length_mm = " + format_value(config.get("links.l8.length_mm")) +
+        " must be equal: cranks 7 and 8 form a parallelogram");
+  check_closes_somewhere(config, s.mech);
   return s;
 }
 

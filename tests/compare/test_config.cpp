@@ -166,3 +166,19 @@ TEST(Config, InconsistentCursorLimitsRejected) {
   const auto msg = error_of([&] { settings(c); });
   EXPECT_NE(msg.find("workspace.cursor_min_mm"), std::string::npos) << msg;
 }
+
+TEST(Config, GeometryThatCannotCloseAnywhereRejected) {
+  Config c = Config::defaults();
+  c.set("links.l2.length_mm", "20");  // distal links far too short to reach the platform
+  c.set("links.l4.length_mm", "20");
+  c.set("links.l1.length_mm", "20");
+  c.set("links.l3.length_mm", "20");
+  const auto msg = error_of([&] { settings(c); });
+  EXPECT_NE(msg.find("cannot close anywhere"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("links.l2.length_mm = 20.0"), std::string::npos) << msg;
+
+  Config d = Config::defaults();
+  d.set("links.l7.length_mm", "300");
+  const auto msg2 = error_of([&] { settings(d); });
+  EXPECT_NE(msg2.find("links.l8.length_mm"), std::string::npos) << msg2;
+}
