@@ -57,16 +57,24 @@ std::vector<fem::Section> make_sections(const mechanism::Params& p) {
 
 int link_of(Member m) {
   switch (m) {
-    case Member::Link1: return 1;
-    case Member::Link2: return 2;
-    case Member::Link3: return 3;
-    case Member::Link4: return 4;
-    case Member::Crank7: return 7;
-    case Member::Crank8: return 8;
+    case Member::Link1:
+      return 1;
+    case Member::Link2:
+      return 2;
+    case Member::Link3:
+      return 3;
+    case Member::Link4:
+      return 4;
+    case Member::Crank7:
+      return 7;
+    case Member::Crank8:
+      return 8;
     case Member::Coupler7:
-    case Member::Coupler8: return 6;
+    case Member::Coupler8:
+      return 6;
     case Member::Cursor:
-    case Member::Platform: return 5;
+    case Member::Platform:
+      return 5;
   }
   return 0;
 }
@@ -332,10 +340,10 @@ struct Access {
     const int k = static_cast<int>(m.modes_.eigenvalues.size());
     for (int i = 0; i < k; ++i) {
       if (!(m.modes_.eigenvalues(i) > 0)) {
-        res.status = fem::Status::failure(
-            fem::StatusCode::NotPositiveDefinite,
-            "FE eigenvalue " + std::to_string(i) + " is " +
-                std::to_string(m.modes_.eigenvalues(i)) + " (not positive)");
+        res.status =
+            fem::Status::failure(fem::StatusCode::NotPositiveDefinite,
+                                 "FE eigenvalue " + std::to_string(i) + " is " +
+                                     std::to_string(m.modes_.eigenvalues(i)) + " (not positive)");
         return res.status;
       }
     }
@@ -347,18 +355,20 @@ struct Access {
     res.frequencies_hz.resize(k);
     res.platform_share.resize(k);
     res.mac_matrix.resize(N, k);
+    res.participation.resize(N, k);
     for (int i = 0; i < k; ++i) {
       res.frequencies_hz[i] = std::sqrt(m.modes_.eigenvalues(i)) / (2 * std::numbers::pi);
       const Eigen::Matrix<double, N, 1> phi = res.platform_modes.col(i).head<N>();
       res.platform_share[i] = phi.dot(cons.Mx * phi);
+      const double ff = phi.dot(lum.Mx * phi);
       for (int l = 0; l < N; ++l) {
         const Eigen::Matrix<double, N, 1> pl = lum.modes.col(l);
-        const double num = pl.dot(lum.Mx * phi);
-        const double den = pl.dot(lum.Mx * pl) * phi.dot(lum.Mx * phi);
-        res.mac_matrix(l, i) = den > 0 ? num * num / den : 0.0;
+        const double num = pl.dot(lum.Mx * phi), ll = pl.dot(lum.Mx * pl);
+        res.mac_matrix(l, i) = ll * ff > 0 ? num * num / (ll * ff) : 0.0;
+        res.participation(l, i) = ll > 0 ? num * num / ll : 0.0;
       }
     }
-    res.matched_to_lumped = pair_modes(res.mac_matrix);
+    res.matched_to_lumped = pair_modes(res.participation);
     for (int l = 0; l < N; ++l)
       res.mac[l] = res.matched_to_lumped[l] >= 0 ? res.mac_matrix(l, res.matched_to_lumped[l]) : 0;
     res.seconds.eigen = seconds_since(t);
@@ -372,8 +382,8 @@ double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::Matr
   return den > 0 ? num * num / den : 0.0;
 }
 
-std::vector<int> pair_modes(const Eigen::MatrixXd& mac_matrix) {
-  const int rows = static_cast<int>(mac_matrix.rows()), cols = static_cast<int>(mac_matrix.cols());
+std::vector<int> pair_modes(const Eigen::MatrixXd& score) {
+  const int rows = static_cast<int>(score.rows()), cols = static_cast<int>(score.cols());
   std::vector<int> match(rows, -1);
   std::vector<bool> used(cols, false);
   for (int assigned = 0; assigned < std::min(rows, cols); ++assigned) {
@@ -382,7 +392,7 @@ std::vector<int> pair_modes(const Eigen::MatrixXd& mac_matrix) {
     for (int i = 0; i < rows; ++i) {
       if (match[i] >= 0) continue;
       for (int j = 0; j < cols; ++j)
-        if (!used[j] && mac_matrix(i, j) > best) best = mac_matrix(i, j), bi = i, bj = j;
+        if (!used[j] && score(i, j) > best) best = score(i, j), bi = i, bj = j;
     }
     match[bi] = bj;
     used[bj] = true;

@@ -62,13 +62,17 @@ struct Result {
   Eigen::Matrix3d compliance = Eigen::Matrix3d::Zero();  // columns: unit F_x, F_y, M_z at B
   Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero();   // inverse of the used block
   std::vector<double> frequencies_hz;                    // k, ascending
-  Eigen::MatrixXd platform_modes;        // 3 x k: B's motion in each M-normalised mode
-  std::vector<double> platform_share;    // k: phi_B^T M_x(consistent) phi_B, see docs/mesh.md
-  Eigen::MatrixXd mac_matrix;            // N x k: lumped mode i vs FE mode j, M_x-weighted
-  std::vector<int> matched_to_lumped;    // N: FE mode paired with lumped mode i, -1 if none
-  std::vector<double> mac;               // N: MAC of that pair (0 if none)
-  int dofs = 0;                          // reduced unknowns
-  int full_dofs = 0;                     // 3 per node
+  Eigen::MatrixXd platform_modes;      // 3 x k: B's motion in each M-normalised mode
+  std::vector<double> platform_share;  // k: phi_B^T M_x(consistent) phi_B, ~1 global, ~0 local
+  Eigen::MatrixXd mac_matrix;          // N x k: lumped mode i vs FE mode j, M_x-weighted
+  // N x k: (phi_L,i^T M_x phi_B,j)^2 / (phi_L,i^T M_x phi_L,i) = MAC_ij times FE mode j's modal
+  // mass in platform motion; the pairing score (MAC alone cannot tell a local link mode whose
+  // small motion at B happens to point along a lumped mode from the global mode, docs/mesh.md).
+  Eigen::MatrixXd participation;
+  std::vector<int> matched_to_lumped;  // N: FE mode paired with lumped mode i, -1 if none
+  std::vector<double> mac;             // N: MAC of that pair (0 if none)
+  int dofs = 0;                        // reduced unknowns
+  int full_dofs = 0;                   // 3 per node
   int nodes = 0;
   int elements = 0;
   bool reused = false;  // the previous pose's topology, pattern and symbolic analysis reused
@@ -172,8 +176,8 @@ void build_mesh(const Model& model, Data& data, Variant variant);
 // M_x-weighted modal assurance: (a^T W b)^2 / ((a^T W a)(b^T W b)).
 double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& W);
 
-// Greedy pairing by descending MAC, each FE mode (column) used at most once: for each lumped
-// mode (row) the FE mode paired with it, or -1 when there are fewer FE modes.
-std::vector<int> pair_modes(const Eigen::MatrixXd& mac_matrix);
+// Greedy pairing by descending score (Result::participation), each FE mode (column) used at most
+// once: for each lumped mode (row) the FE mode paired with it, -1 when there are fewer FE modes.
+std::vector<int> pair_modes(const Eigen::MatrixXd& score);
 
 }  // namespace stiffmap::mesh

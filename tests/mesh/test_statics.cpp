@@ -28,16 +28,15 @@ TEST_P(Identity, FeComplianceAtBEqualsLumpedInverseStiffness) {
     ASSERT_TRUE(rp.status.ok()) << rp.status.message;
     ASSERT_TRUE(rn.status.ok()) << rn.status.message;
     const double ep = compliance_error(rp.compliance, data.lumped.passive.compliance);
-    const double en = compliance_error(rn.compliance.topLeftCorner<2, 2>(),
-                                       data.lumped.no_passive.compliance);
+    const double en =
+        compliance_error(rn.compliance.topLeftCorner<2, 2>(), data.lumped.no_passive.compliance);
     EXPECT_LE(ep, 1e-9) << pose.x << " " << pose.y;
     EXPECT_LE(en, 1e-9) << pose.x << " " << pose.y;
     worst_passive = std::max(worst_passive, ep);
     worst_no = std::max(worst_no, en);
     // Without the chain nothing moves r_z, and the deflection is the compliance times the load.
     EXPECT_EQ(rn.compliance.row(2).norm() + rn.compliance.col(2).norm(), 0.0);
-    EXPECT_LE((rp.deflection - rp.compliance * model.load).norm(),
-              1e-15 * rp.compliance.norm());
+    EXPECT_LE((rp.deflection - rp.compliance * model.load).norm(), 1e-15 * rp.compliance.norm());
   }
   std::printf("[identity] %d el/link, %zu poses: max rel. error passive %.2e, no passive %.2e\n",
               GetParam(), poses.size(), worst_passive, worst_no);
@@ -59,31 +58,45 @@ TEST(Statics, ElementLengthControlsTheCountAndKeepsTheIdentity) {
   EXPECT_EQ(m.counts()[static_cast<int>(Member::Link1)], 7);
   EXPECT_EQ(m.counts()[static_cast<int>(Member::Link2)], 9);
   EXPECT_EQ(m.counts()[static_cast<int>(Member::Coupler7)], 2);
-  EXPECT_LE(compliance_error(data.result(Variant::Passive).compliance,
-                             data.lumped.passive.compliance),
-            1e-9);
+  EXPECT_LE(
+      compliance_error(data.result(Variant::Passive).compliance, data.lumped.passive.compliance),
+      1e-9);
 }
 
 // Finite actuator stiffness: a torsional spring at O1, O2 in series with 3 E I / L of links 1, 3,
 // exactly as mechanism::Model::k folds it into k1, k2.
 TEST(Statics, ActuatorSpringInSeriesWithTheLinkBending) {
-  mechanism::Params p = mechanism::table1();
-  p.actuator_stiffness = 150.0;  // N m/rad, below 3 E I_A1 / L1 = 8.7 kN m/rad
-  const Model model(p);
   const Model locked(mechanism::table1());
-  Data data, dl;
-  for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
-    ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
-    ASSERT_EQ(evaluate(locked, dl, pose), mechanism::Reason::Reachable);
-    EXPECT_LE(compliance_error(data.result(Variant::Passive).compliance,
-                               data.lumped.passive.compliance),
-              1e-9);
-    EXPECT_LE(compliance_error(data.result(Variant::NoPassive).compliance.topLeftCorner<2, 2>(),
-                               data.lumped.no_passive.compliance),
-              1e-9);
-    // The spring is soft enough to matter: the compliance grows by far more than round-off.
-    EXPECT_GT(data.result(Variant::NoPassive).compliance(1, 1),
-              1.5 * dl.result(Variant::NoPassive).compliance(1, 1));
+  Data dl;
+  for (double k : {150.0, 1500.0}) {  // N m/rad, against 3 E I_A1 / L1 = 8.7 kN m/rad
+    for (int n : {1, 2, 8}) {
+      mechanism::Params p = mechanism::table1();
+      p.actuator_stiffness = k;
+      Options o;
+      o.elements_per_link = n;
+      const Model model(p, o);
+      Data data;
+      double worst = 0;
+      for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
+        ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
+        ASSERT_EQ(evaluate(locked, dl, pose), mechanism::Reason::Reachable);
+        const double ep = compliance_error(data.result(Variant::Passive).compliance,
+                                           data.lumped.passive.compliance);
+        const double en =
+            compliance_error(data.result(Variant::NoPassive).compliance.topLeftCorner<2, 2>(),
+                             data.lumped.no_passive.compliance);
+        // Round-off grows with the stiffness ratio: 150 N m/rad makes K_r ~60x worse conditioned
+        // than locked actuators (measured: 1.1e-10 at 1 el/link, 4.2e-9 at 8).
+        const double tol = k < 1000 ? 1e-8 : 1e-9;
+        EXPECT_LE(ep, tol) << k << " " << n << " " << pose.x << " " << pose.y;
+        EXPECT_LE(en, tol) << k << " " << n << " " << pose.x << " " << pose.y;
+        worst = std::max({worst, ep, en});
+        // The spring is soft enough to matter: the compliance grows by far more than round-off.
+        EXPECT_GT(data.result(Variant::NoPassive).compliance(1, 1),
+                  1.2 * dl.result(Variant::NoPassive).compliance(1, 1));
+      }
+      std::printf("[actuator] k = %g N m/rad, %d el/link: max rel. error %.2e\n", k, n, worst);
+    }
   }
 }
 
