@@ -38,11 +38,12 @@ struct Style {
   double pad = 6;
 };
 
-Style make_style(const Figure& f) {
-  // Sizes follow the figure so that a figure printed at text width keeps ~8 pt labels.
-  const double base = std::min<double>(f.width, f.height * 4.0 / 3.0) * f.font_scale;
+Style make_style(const Figure& f, double cell_w, double cell_h) {
+  // Sizes follow the panel, so a panel printed ~8.5 cm wide (one journal column, or half the text
+  // width in a 2-column layout) keeps ~7 pt labels whatever the pixel count.
+  const double base = std::min(cell_w, cell_h * 4.0 / 3.0) * f.font_scale;
   Style s;
-  s.font = std::max(10, static_cast<int>(std::lround(base * 0.0155)));
+  s.font = std::max(10, static_cast<int>(std::lround(base * 0.03)));
   s.tick_font = std::max(9, static_cast<int>(std::lround(s.font * 0.85)));
   s.title_font = std::max(10, static_cast<int>(std::lround(s.font * 1.05)));
   s.figure_font = std::max(11, static_cast<int>(std::lround(s.font * 1.25)));
@@ -76,6 +77,21 @@ Ticks linear_ticks(double lo, double hi, int target) {
   return t;
 }
 
+// The densest nice ticks whose labels fit along `pixels` without touching.
+Ticks fitted_ticks(double lo, double hi, double pixels, int size, bool horizontal) {
+  Ticks t;
+  for (int target = 6; target >= 2; --target) {
+    t = linear_ticks(lo, hi, target);
+    double need = 0;
+    for (const auto& l : t.labels) {
+      const TextExtent e = Canvas::measure(l, size);
+      need += horizontal ? e.width + size : 1.6 * e.height;
+    }
+    if (need <= pixels) break;
+  }
+  return t;
+}
+
 Ticks log_ticks(double lo_exp, double hi_exp) {
   Ticks t;
   const int first = static_cast<int>(std::ceil(lo_exp - 1e-9));
@@ -86,11 +102,24 @@ Ticks log_ticks(double lo_exp, double hi_exp) {
     t.major.push_back(std::pow(10.0, k));
     t.labels.push_back("10^{" + format_number(k, 1) + "}");
   }
+  const bool sparse = t.major.size() < 2;
+  if (sparse) {
+    t.major.clear();
+    t.labels.clear();
+  }
   for (int k = first - 1; k <= last; ++k) {
-    for (int m = 2; m <= 9; ++m) {
+    for (int m = 1; m <= 9; ++m) {
       const double v = m * std::pow(10.0, k);
       const double e = std::log10(v);
-      if (e > lo_exp - 1e-9 && e < hi_exp + 1e-9) t.minor.push_back(v);
+      if (!(e > lo_exp - 1e-9 && e < hi_exp + 1e-9)) continue;
+      if (sparse && (m == 1 || m == 2 || m == 5)) {
+        t.major.push_back(v);
+        t.labels.push_back(k >= -3 && k <= 4
+                               ? format_number(v, std::pow(10.0, k))
+                               : std::to_string(m) + "\u00d710^{" + format_number(k, 1) + "}");
+      } else if (m != 1) {
+        t.minor.push_back(v);
+      }
     }
   }
   return t;
@@ -182,7 +211,7 @@ Box draw_legend(Canvas& c, const std::vector<LegendEntry>& entries, Eigen::Vecto
       if (e.kind == LegendEntry::line) {
         LineStyle ls{e.width, e.color, {}};
         if (e.dashed) ls.dash = {3 * e.width, 2 * e.width};
-        c.segment({sx0, cy}, {sx1, cy}, ls);
+        c.polyline({{sx0, cy}, {sx1, cy}}, ls);
       }
       draw_marker(c, {0.5 * (sx0 + sx1), cy}, e.marker, s.tick_font * 0.3, e.color);
     }
@@ -496,24 +525,27 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
 
   const double x0 = field.x_mm.front(), x1 = field.x_mm.back();
   const double y0 = field.y_mm.front(), y1 = field.y_mm.back();
-  const Ticks xt = linear_ticks(x0, x1, 5), yt = linear_ticks(y0, y1, 5);
-  const Ticks ct = linear_ticks(lo, hi, 6);
+  const Ticks yt = linear_ticks(y0, y1, 5);
+  const Ticks ct_guess = linear_ticks(lo, hi, 6);
 
   const double bar_w = std::round(s.font * 0.9);
   const double label_h = Canvas::measure("x", s.font).height;
   const std::string bar_label = with_unit(panel.quantity, panel.unit);
   const double swatch_text_w =
       any_unreachable ? Canvas::measure("unreachable", s.tick_font).width + s.tick_font + s.pad : 0;
-  const double bar_column =
-      std::max(s.axis + s.tick + s.pad + max_label_width(ct.labels, s.tick_font) + s.pad + label_h,
-               swatch_text_w - bar_w);
+  const double bar_column = std::max(
+      s.axis + s.tick + s.pad + max_label_width(ct_guess.labels, s.tick_font) + s.pad + label_h,
+      swatch_text_w - bar_w);
   const double right_extra = s.font + bar_w + bar_column;
 
   Margins m = axis_margins(yt, s, !panel.title.empty());
   const double tick_h = Canvas::measure("0", s.tick_font).height;
-  if (!ct.multiplier.empty()) m.top = std::max(m.top, tick_h + 2 * s.pad);
+  if (!ct_guess.multiplier.empty()) m.top = std::max(m.top, tick_h + 2 * s.pad);
   const Box plot = place_plot(cell, m, right_extra, true, x1 - x0, y1 - y0);
   const Frame f{plot, x0, x1, y0, y1};
+  const Ticks xt = fitted_ticks(x0, x1, plot.w(), s.tick_font, true);
+  const double swatch_h = any_unreachable ? s.tick_font * 1.9 : 0;
+  const Ticks ct = fitted_ticks(lo, hi, plot.h() - swatch_h, s.tick_font, false);
   store_frame(f, layout);
 
   c.set_clip(plot.clip());
@@ -547,8 +579,7 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
   draw_title(c, panel.title, plot, s, yt, layout);
 
   // Colour bar: one field cell from hi (top) to lo (bottom) through the same GL colour lookup.
-  const double swatch = any_unreachable ? s.tick_font * 1.9 : 0;
-  const Box bar{plot.x1 + s.font, plot.y0, plot.x1 + s.font + bar_w, plot.y1 - swatch};
+  const Box bar{plot.x1 + s.font, plot.y0, plot.x1 + s.font + bar_w, plot.y1 - swatch_h};
   const double bv[4] = {hi, hi, lo, lo};
   c.field_cell(bar.x0, bar.y0, bar.x1, bar.y1, bv, map, lo, hi);
   const double a = s.axis;
@@ -596,8 +627,7 @@ void draw_panel(Canvas& c, const CategoryMapPanel& panel, const Box& cell, const
     return e;
   };
   const std::vector<double> ex = edges(panel.x_mm), ey = edges(panel.y_mm);
-  const Ticks xt = linear_ticks(ex.front(), ex.back(), 5),
-              yt = linear_ticks(ey.front(), ey.back(), 5);
+  const Ticks yt = linear_ticks(ey.front(), ey.back(), 5);
 
   std::vector<LegendEntry> entries;
   for (const Category& cat : panel.categories) {
@@ -610,6 +640,7 @@ void draw_panel(Canvas& c, const CategoryMapPanel& panel, const Box& cell, const
   const Box plot =
       place_plot(cell, m, s.font + lsize.x(), true, ex.back() - ex.front(), ey.back() - ey.front());
   const Frame f{plot, ex.front(), ex.back(), ey.front(), ey.back()};
+  const Ticks xt = fitted_ticks(ex.front(), ex.back(), plot.w(), s.tick_font, true);
   store_frame(f, layout);
 
   c.set_clip(plot.clip());
@@ -658,8 +689,12 @@ void draw_panel(Canvas& c, const LineChartPanel& panel, const Box& cell, const S
     if (axis.log) {
       if (lo <= 0 || hi <= 0)
         throw std::invalid_argument("log axis '" + axis.label + "' needs positive limits");
-      out_lo = axis.min ? std::log10(lo) : std::floor(std::log10(lo) + 1e-9);
-      out_hi = axis.max ? std::log10(hi) : std::ceil(std::log10(hi) - 1e-9);
+      // Whole decades when they leave room around the data, else a margin of 5 % of the span
+      // so that no marker sits on the frame.
+      const double l = std::log10(lo), h = std::log10(hi);
+      const double margin = std::max(0.1, 0.05 * (h - l));
+      out_lo = axis.min ? l : (l - std::floor(l) >= margin ? std::floor(l) : l - margin);
+      out_hi = axis.max ? h : (std::ceil(h) - h >= margin ? std::ceil(h) : h + margin);
       if (out_hi <= out_lo) out_hi = out_lo + 1;
       ticks = log_ticks(out_lo, out_hi);
     } else {
@@ -772,7 +807,14 @@ void draw_panel(Canvas& c, const MechanismPanel& panel, const Box& cell, const S
   xh += 0.08 * span;
   yl -= 0.14 * span;
   yh += 0.08 * span;
-  const Ticks xt = linear_ticks(xl, xh, 5), yt = linear_ticks(yl, yh, 5);
+  if (panel.view_min_mm && panel.view_max_mm) {
+    xl = panel.view_min_mm->x();
+    yl = panel.view_min_mm->y();
+    xh = panel.view_max_mm->x();
+    yh = panel.view_max_mm->y();
+    if (!(xh > xl && yh > yl)) throw std::invalid_argument("mechanism panel: empty view box");
+  }
+  const Ticks yt = linear_ticks(yl, yh, 5);
 
   std::vector<LegendEntry> entries;
   const Color pose_color{0.55f, 0.55f, 0.55f, 1};
@@ -788,6 +830,7 @@ void draw_panel(Canvas& c, const MechanismPanel& panel, const Box& cell, const S
   m.bottom += lsize.y() + s.pad;
   const Box plot = place_plot(cell, m, 0, true, xh - xl, yh - yl);
   const Frame f{plot, xl, xh, yl, yh};
+  const Ticks xt = fitted_ticks(xl, xh, plot.w(), s.tick_font, true);
   store_frame(f, layout);
 
   c.set_clip(plot.clip());
@@ -832,7 +875,10 @@ DrawnFigure draw_figure(const Figure& fig) {
                                 std::to_string(fig.height) + " px is too small");
   }
   if (fig.panels.empty()) throw std::invalid_argument("figure has no panels");
-  const Style s = make_style(fig);
+  const int cols = std::max(1, fig.columns);
+  const int rows = static_cast<int>((fig.panels.size() + cols - 1) / cols);
+  const Style s = make_style(fig, static_cast<double>(fig.width) / cols,
+                             static_cast<double>(fig.height) / rows);
   Canvas canvas(fig.width, fig.height);
   DrawnFigure out;
   double top = 0;
@@ -842,8 +888,6 @@ DrawnFigure draw_figure(const Figure& fig) {
                                    HAlign::center, VAlign::top, false, FontStyle::bold);
     top = 2 * s.pad + h + s.pad;
   }
-  const int cols = std::max(1, fig.columns);
-  const int rows = static_cast<int>((fig.panels.size() + cols - 1) / cols);
   const double cw = static_cast<double>(fig.width) / cols;
   const double ch = (fig.height - top) / rows;
   for (std::size_t i = 0; i < fig.panels.size(); ++i) {

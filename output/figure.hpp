@@ -102,6 +102,8 @@ struct MechanismPanel {
   std::vector<Polyline> mesh_mm;      // undeformed mesh edges, drawn faint
   std::vector<Polyline> deformed_mm;  // deformed mesh edges
   std::optional<MechanismDrawing> deformed_pose;
+  // The drawn region; unset: everything drawn plus a margin. Give paired panels the same box.
+  std::optional<Eigen::Vector2d> view_min_mm, view_max_mm;
   std::string pose_label = "undeformed";
   std::string deformed_label = "mode shape (scaled)";
   Rgb deformed_color{213, 94, 0};

@@ -169,6 +169,10 @@ inline std::pair<so::MechanismPanel, so::MechanismPanel> mode_panels(int mode) {
   lumped.pose = pose(0, 0, 0);
   lumped.deformed_pose = mode == 0 ? pose(9, 0, 0.02) : pose(0, 6, 0.15);
   lumped.deformed_label = "lumped mode shape (×40)";
+  for (so::MechanismPanel* p : {&fe, &lumped}) {
+    p->view_min_mm = Eigen::Vector2d(-85, -20);
+    p->view_max_mm = Eigen::Vector2d(85, 160);
+  }
   return {fe, lumped};
 }
 
