@@ -29,9 +29,12 @@ class ShiftInvertOp {
 
   ShiftInvertOp(Cholesky& chol, SparseMatrix& A) : chol_(chol), A_(A) {}
 
-  void bind(const SparseMatrix& K, const SparseMatrix& M) {
+  void bind(const SparseMatrix& K, const SparseMatrix& M, const Cholesky* factor_of_K) {
     K_ = &K;
     M_ = &M;
+    external_ = (factor_of_K && factor_of_K->factorized() && factor_of_K->size() == K.rows())
+                    ? factor_of_K
+                    : nullptr;
     shared_ = same_pattern(K, M);
     if (shared_ && !same_pattern(A_, K)) A_ = K;
     valid_ = false;
@@ -43,6 +46,13 @@ class ShiftInvertOp {
   void set_shift(double sigma) {
     if (valid_ && sigma == sigma_) return;
     sigma_ = sigma;
+    active_ = &chol_;
+    if (sigma == 0.0 && external_) {
+      active_ = external_;
+      status_ = Status::success();
+      valid_ = true;
+      return;
+    }
     if (shared_) {
       const double* k = K_->valuePtr();
       const double* m = M_->valuePtr();
@@ -56,12 +66,14 @@ class ShiftInvertOp {
     valid_ = status_.ok();
   }
 
-  void perform_op(const double* x_in, double* y_out) const { chol_.solve(x_in, y_out); }
+  void perform_op(const double* x_in, double* y_out) const { active_->solve(x_in, y_out); }
 
   const Status& status() const { return status_; }
 
  private:
   Cholesky& chol_;
+  const Cholesky* external_ = nullptr;
+  const Cholesky* active_ = &chol_;
   SparseMatrix& A_;
   const SparseMatrix* K_ = nullptr;
   const SparseMatrix* M_ = nullptr;
@@ -140,7 +152,7 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
   if (n <= options.dense_below || ncv <= k) return solve_dense_eigen(Kr, Mr, k, out);
 
   ShiftInvertOp& op = impl_->op;
-  op.bind(Kr, Mr);
+  op.bind(Kr, Mr, options.stiffness_factor);
   std::vector<double> tried;
   double sigma = options.shift;
   if (std::isnan(sigma)) {

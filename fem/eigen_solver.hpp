@@ -20,6 +20,9 @@ struct EigenOptions {
   // Warm start: previous M-normalised reduced modes (columns) of a model of the same topology;
   // their sum starts the Lanczos process. Ignored if null or of the wrong size.
   const Eigen::MatrixXd* start = nullptr;
+  // A factorization of this very K_r (e.g. StaticSolver::cholesky() after factorize()): when the
+  // shift is 0 it is used instead of factorizing K_r again. The caller keeps it current.
+  const Cholesky* stiffness_factor = nullptr;
   // Systems with at most this many reduced DOFs go to the dense solver.
   int dense_below = 0;
 };

@@ -99,15 +99,37 @@ Matrix6 rotation(double c, double s) {
   return r;
 }
 
+namespace {
+
+// A <- R^T A R for the block-diagonal rotation R, using only its 2x2 translational blocks:
+// ~100 flops instead of two dense 6x6 products.
+void rotate_in_place(Matrix6& A, double c, double s) {
+  for (int o : {0, 3}) {
+    for (int i = 0; i < 6; ++i) {  // columns: A R
+      const double ax = A(i, o), ay = A(i, o + 1);
+      A(i, o) = c * ax - s * ay;
+      A(i, o + 1) = s * ax + c * ay;
+    }
+    for (int j = 0; j < 6; ++j) {  // rows: R^T (A R)
+      const double ax = A(o, j), ay = A(o + 1, j);
+      A(o, j) = c * ax - s * ay;
+      A(o + 1, j) = s * ax + c * ay;
+    }
+  }
+}
+
+}  // namespace
+
 void beam_matrices(const Section& s, BeamTheory theory, MassKind kind, double x1, double y1,
                    double x2, double y2, Matrix6& K, Matrix6& M) {
   const double dx = x2 - x1;
   const double dy = y2 - y1;
   const double L = std::hypot(dx, dy);
   if (!(L > 0.0)) throw ModelError("beam element of zero length");
-  const Matrix6 r = rotation(dx / L, dy / L);
-  K.noalias() = r.transpose() * local_stiffness(s, L, theory) * r;
-  M.noalias() = r.transpose() * local_mass(s, L, theory, kind) * r;
+  K = local_stiffness(s, L, theory);
+  M = local_mass(s, L, theory, kind);
+  rotate_in_place(K, dx / L, dy / L);
+  rotate_in_place(M, dx / L, dy / L);
 }
 
 }  // namespace stiffmap::fem

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "fem/eigen_solver.hpp"
+#include "fem/static_solver.hpp"
 #include "fixtures.hpp"
 
 namespace stiffmap::fem {
@@ -230,6 +231,16 @@ TEST(Eigen, WarmStartReproducesColdResultAtNeighbouringConfiguration) {
       << "the pose change must matter";
   expect_valid_modes(sys.Kr(), sys.Mr(), warm, warm.eigenvalues[0]);
   EXPECT_EQ(solver.cholesky().analyses(), 1) << "symbolic analysis reused across solves";
+  // Reusing the static factorization of K_r (shift 0) gives the same pairs, no factorization.
+  StaticSolver stat;
+  ASSERT_TRUE(stat.factorize(sys).ok());
+  const long before = solver.cholesky().factorizations();
+  opt.stiffness_factor = &stat.cholesky();
+  Modes shared;
+  ASSERT_TRUE(solver.solve(sys, opt, shared).ok());
+  EXPECT_EQ(solver.cholesky().factorizations(), before);
+  for (int j = 0; j < 6; ++j)
+    EXPECT_NEAR(shared.eigenvalues[j], cold.eigenvalues[j], 1e-9 * cold.eigenvalues[j]);
 }
 
 TEST(Eigen, ExplicitShiftAndBadInputs) {

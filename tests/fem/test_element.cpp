@@ -90,6 +90,22 @@ TEST(Element, ConsistentMassIsTheClassicalCubicMatrix) {
   EXPECT_NEAR(M(0, 3), m / 6, 1e-15 * m);
 }
 
+TEST(Element, GlobalMatricesAreRotatedLocalOnes) {
+  // The in-place rotation used by beam_matrices equals R^T k R with the explicit R.
+  Section s = steel(0.03);
+  s.rotary_inertia = true;
+  const double L = 0.4, a = 2.2;
+  Matrix6 K, M;
+  beam_matrices(s, BeamTheory::Timoshenko, MassKind::Consistent, 0.1, 0.2, 0.1 + L * std::cos(a),
+                0.2 + L * std::sin(a), K, M);
+  const Matrix6 R = rotation(std::cos(a), std::sin(a));
+  const Matrix6 Kr = R.transpose() * local_stiffness(s, L, BeamTheory::Timoshenko) * R;
+  const Matrix6 Mr =
+      R.transpose() * local_mass(s, L, BeamTheory::Timoshenko, MassKind::Consistent) * R;
+  EXPECT_LE((K - Kr).cwiseAbs().maxCoeff(), 1e-13 * Kr.cwiseAbs().maxCoeff());
+  EXPECT_LE((M - Mr).cwiseAbs().maxCoeff(), 1e-13 * Mr.cwiseAbs().maxCoeff());
+}
+
 TEST(Element, RejectsZeroLength) {
   Matrix6 K, M;
   EXPECT_THROW(
