@@ -435,31 +435,13 @@ void draw_contours(Canvas& c, const Frame& f, const FieldGrid& field,
 }
 
 void draw_reachable_outline(Canvas& c, const Frame& f, const FieldGrid& field, double width) {
-  const std::size_t nx = field.nx(), ny = field.ny();
-  auto coloured = [&](long ix, long iy) {
-    if (ix < 0 || iy < 0 || ix + 1 >= static_cast<long>(nx) || iy + 1 >= static_cast<long>(ny)) {
-      return false;
-    }
-    const double v[4] = {field.at(ix, iy), field.at(ix + 1, iy), field.at(ix, iy + 1),
-                         field.at(ix + 1, iy + 1)};
-    return finite4(v);
-  };
+  FieldGrid indicator{field.x_mm, field.y_mm, {}};
+  for (double v : field.values) indicator.values.push_back(std::isfinite(v) ? 1.0 : 0.0);
   const LineStyle ls{width, kBlack, {}};
-  const double ext = 0.5 * width;
-  for (long iy = -1; iy < static_cast<long>(ny); ++iy) {
-    for (long ix = -1; ix < static_cast<long>(nx); ++ix) {
-      const bool here = coloured(ix, iy);
-      if (ix >= 0 && iy >= 0 && iy + 1 < static_cast<long>(ny) && here != coloured(ix - 1, iy) &&
-          ix < static_cast<long>(nx)) {
-        const double x = f.px(field.x_mm[ix]);
-        c.segment({x, f.py(field.y_mm[iy]) + ext}, {x, f.py(field.y_mm[iy + 1]) - ext}, ls);
-      }
-      if (iy >= 0 && ix >= 0 && ix + 1 < static_cast<long>(nx) && here != coloured(ix, iy - 1) &&
-          iy < static_cast<long>(ny)) {
-        const double y = f.py(field.y_mm[iy]);
-        c.segment({f.px(field.x_mm[ix]) - ext, y}, {f.px(field.x_mm[ix + 1]) + ext, y}, ls);
-      }
-    }
+  for (const Polyline& line : contour_lines(indicator, 0.5)) {
+    Polyline px;
+    for (const auto& p : line) px.push_back(f.p(p));
+    c.polyline(px, ls);
   }
 }
 
@@ -555,9 +537,48 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
       // Corner order of Canvas::field_cell: top-left, top-right, bottom-left, bottom-right.
       const double v[4] = {field.at(ix, iy + 1), field.at(ix + 1, iy + 1), field.at(ix, iy),
                            field.at(ix + 1, iy)};
-      if (!finite4(v)) continue;
-      c.field_cell(f.px(field.x_mm[ix]), f.py(field.y_mm[iy + 1]), f.px(field.x_mm[ix + 1]),
-                   f.py(field.y_mm[iy]), v, map, lo, hi);
+      const double x_left = f.px(field.x_mm[ix]), x_right = f.px(field.x_mm[ix + 1]);
+      const double y_top = f.py(field.y_mm[iy + 1]), y_bottom = f.py(field.y_mm[iy]);
+      if (finite4(v)) {
+        c.field_cell(x_left, y_top, x_right, y_bottom, v, map, lo, hi);
+        continue;
+      }
+      // A cell on the reachability boundary: fill the part nearer its reachable corners, cut at
+      // edge midpoints (marching squares on the reachable/unreachable indicator, matching the
+      // boundary line). Unreachable corners take the mean of the reachable ones.
+      double sum = 0;
+      int finite = 0;
+      for (double x : v) {
+        if (std::isfinite(x)) {
+          sum += x;
+          ++finite;
+        }
+      }
+      if (finite == 0) continue;
+      double filled[4];
+      for (int k = 0; k < 4; ++k) filled[k] = std::isfinite(v[k]) ? v[k] : sum / finite;
+      // Corners clockwise on screen: top-left, top-right, bottom-right, bottom-left.
+      const Eigen::Vector2d corner[4] = {
+          {x_left, y_top}, {x_right, y_top}, {x_right, y_bottom}, {x_left, y_bottom}};
+      const bool in[4] = {std::isfinite(v[0]), std::isfinite(v[1]), std::isfinite(v[3]),
+                          std::isfinite(v[2])};
+      const bool saddle = finite == 2 && in[0] == in[2];
+      if (saddle) {
+        for (int k = 0; k < 4; ++k) {
+          if (!in[k]) continue;
+          const std::vector<Eigen::Vector2d> tri = {corner[k],
+                                                    0.5 * (corner[k] + corner[(k + 1) % 4]),
+                                                    0.5 * (corner[k] + corner[(k + 3) % 4])};
+          c.field_cell(x_left, y_top, x_right, y_bottom, filled, map, lo, hi, &tri);
+        }
+        continue;
+      }
+      std::vector<Eigen::Vector2d> poly;
+      for (int k = 0; k < 4; ++k) {
+        if (in[k]) poly.push_back(corner[k]);
+        if (in[k] != in[(k + 1) % 4]) poly.push_back(0.5 * (corner[k] + corner[(k + 1) % 4]));
+      }
+      c.field_cell(x_left, y_top, x_right, y_bottom, filled, map, lo, hi, &poly);
     }
   }
   std::vector<double> levels = panel.contour_levels;

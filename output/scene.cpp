@@ -128,7 +128,8 @@ void Canvas::vline(double x, double y0, double y1, double width, Color color) {
 }
 
 void Canvas::field_cell(double x0, double y0, double x1, double y1, const double v[4],
-                        const ColorMap& map, double lo, double hi) {
+                        const ColorMap& map, double lo, double hi,
+                        const std::vector<Eigen::Vector2d>* polygon) {
   int index = -1;
   for (std::size_t i = 0; i < scene_.color_maps.size(); ++i) {
     if (scene_.color_maps[i] == &map) index = static_cast<int>(i);
@@ -150,12 +151,25 @@ void Canvas::field_cell(double x0, double y0, double x1, double y1, const double
                           {static_cast<float>(v[0]), static_cast<float>(v[1]),
                            static_cast<float>(v[2]), static_cast<float>(v[3])}});
   };
-  push(x0, y0, 0, 0);
-  push(x1, y0, 1, 0);
-  push(x1, y1, 1, 1);
-  push(x0, y0, 0, 0);
-  push(x1, y1, 1, 1);
-  push(x0, y1, 0, 1);
+  if (polygon == nullptr) {
+    push(x0, y0, 0, 0);
+    push(x1, y0, 1, 0);
+    push(x1, y1, 1, 1);
+    push(x0, y0, 0, 0);
+    push(x1, y1, 1, 1);
+    push(x0, y1, 0, 1);
+    return;
+  }
+  // (u, v) is affine in position inside the rectangle, so per-vertex values are exact.
+  auto uv = [&](const Eigen::Vector2d& p) {
+    push(p.x(), p.y(), static_cast<float>((p.x() - x0) / (x1 - x0)),
+         static_cast<float>((p.y() - y0) / (y1 - y0)));
+  };
+  for (std::size_t i = 1; i + 1 < polygon->size(); ++i) {
+    uv((*polygon)[0]);
+    uv((*polygon)[i]);
+    uv((*polygon)[i + 1]);
+  }
 }
 
 TextExtent Canvas::measure(std::string_view s, int size, FontStyle style) {

@@ -84,9 +84,11 @@ class Canvas {
   void vline(double x, double y0, double y1, double width, Color color);
 
   // A grid cell [x0,x1]×[y0,y1] (pixels) with values v00 at (x0,y0), v10 at (x1,y0), v01 at
-  // (x0,y1), v11 at (x1,y1), coloured through `map` over [lo, hi].
+  // (x0,y1), v11 at (x1,y1), coloured through `map` over [lo, hi]. With `polygon` (pixels, convex,
+  // inside the cell) only that part of the cell is filled.
   void field_cell(double x0, double y0, double x1, double y1, const double v[4],
-                  const ColorMap& map, double lo, double hi);
+                  const ColorMap& map, double lo, double hi,
+                  const std::vector<Eigen::Vector2d>* polygon = nullptr);
 
   // Draws text anchored at (x, y); rotated = reads bottom-to-top (for vertical axis labels).
   // Returns the drawn box.

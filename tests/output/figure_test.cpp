@@ -139,9 +139,9 @@ TEST(HeatMap, UnreachableCellsAreGrey) {
   // A reachable cell next to them keeps its colour.
   EXPECT_TRUE(near_color(pixel(image, L.to_pixel({75.0, 65.0})), so::viridis().at(0.75)));
   EXPECT_TRUE(near_color(pixel(image, L.to_pixel({95.0, 15.0})), so::viridis().at(0.95)));
-  // The outline of the reachable region is drawn in black between x = 80 and 90 mm.
+  // The boundary is drawn in black half-way between the last reachable and first unreachable node.
   int black = 0;
-  const Eigen::Vector2d a = L.to_pixel({80.0, 60.0});
+  const Eigen::Vector2d a = L.to_pixel({85.0, 60.0});
   for (int dx = -3; dx <= 3; ++dx) {
     const so::Rgb c = image.at(static_cast<int>(a.x()) + dx, static_cast<int>(a.y()));
     if (c.r < 60 && c.g < 60 && c.b < 60) ++black;
