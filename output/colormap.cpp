@@ -124,6 +124,12 @@ const ColorMap& color_map(ColorMapKind kind) {
   return kind == ColorMapKind::viridis ? viridis() : cool_warm();
 }
 
+std::optional<ColorMapKind> color_map_from_name(std::string_view name) {
+  if (name == "viridis") return ColorMapKind::viridis;
+  if (name == "cool-warm" || name == "coolwarm") return ColorMapKind::cool_warm;
+  return std::nullopt;
+}
+
 Rgb qualitative_color(int index) {
   static constexpr Rgb kPalette[8] = {{0, 114, 178},   {213, 94, 0},  {0, 158, 115},
                                       {204, 121, 167}, {230, 159, 0}, {86, 180, 233},

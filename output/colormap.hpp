@@ -1,7 +1,9 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "output/image.hpp"
 
@@ -24,6 +26,8 @@ enum class ColorMapKind {
 const ColorMap& viridis();
 const ColorMap& cool_warm();
 const ColorMap& color_map(ColorMapKind kind);
+// "viridis" or "cool-warm" (also "coolwarm"); nullopt for anything else. For command-line options.
+std::optional<ColorMapKind> color_map_from_name(std::string_view name);
 
 // Okabe & Ito's colour-blind-safe qualitative palette (8 colours, cycled), for categories and
 // line series.

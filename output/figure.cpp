@@ -43,7 +43,7 @@ Style make_style(const Figure& f, double cell_w, double cell_h) {
   // width in a 2-column layout) keeps ~7 pt labels whatever the pixel count.
   const double base = std::min(cell_w, cell_h * 4.0 / 3.0) * f.font_scale;
   Style s;
-  s.font = std::max(10, static_cast<int>(std::lround(base * 0.03)));
+  s.font = std::max(10, static_cast<int>(std::lround(base * 0.027)));
   s.tick_font = std::max(9, static_cast<int>(std::lround(s.font * 0.85)));
   s.title_font = std::max(10, static_cast<int>(std::lround(s.font * 1.05)));
   s.figure_font = std::max(11, static_cast<int>(std::lround(s.font * 1.25)));
@@ -178,16 +178,30 @@ void draw_marker(Canvas& c, Eigen::Vector2d p, Marker m, double r, Color color) 
   }
 }
 
-Eigen::Vector2d legend_size(const std::vector<LegendEntry>& entries, const Style& s) {
+double legend_column_width(const std::vector<LegendEntry>& entries, const Style& s) {
   double w = 0;
   for (const auto& e : entries) w = std::max(w, Canvas::measure(e.label, s.tick_font).width);
+  return w + s.tick_font * 2.6 + 3 * s.pad;
+}
+
+Eigen::Vector2d legend_size(const std::vector<LegendEntry>& entries, const Style& s,
+                            int columns = 1) {
   const double row = s.tick_font * 1.45;
-  return {w + s.tick_font * 2.6 + 3 * s.pad, entries.size() * row + 1.6 * s.pad};
+  const std::size_t rows = (entries.size() + columns - 1) / columns;
+  return {columns * legend_column_width(entries, s), rows * row + 1.6 * s.pad};
+}
+
+// The most legend columns that fit in `width`, at most one per entry.
+int legend_columns(const std::vector<LegendEntry>& entries, const Style& s, double width) {
+  const double col = legend_column_width(entries, s);
+  return std::clamp(static_cast<int>(width / col), 1,
+                    std::max(1, static_cast<int>(entries.size())));
 }
 
 Box draw_legend(Canvas& c, const std::vector<LegendEntry>& entries, Eigen::Vector2d top_left,
-                const Style& s, bool framed) {
-  const Eigen::Vector2d size = legend_size(entries, s);
+                const Style& s, bool framed, int columns = 1) {
+  const Eigen::Vector2d size = legend_size(entries, s, columns);
+  const double col_w = legend_column_width(entries, s);
   Box box{top_left.x(), top_left.y(), top_left.x() + size.x(), top_left.y() + size.y()};
   if (framed) {
     c.rect(box.x0, box.y0, box.x1, box.y1, Color{1, 1, 1, 0.9f});
@@ -201,8 +215,8 @@ Box draw_legend(Canvas& c, const std::vector<LegendEntry>& entries, Eigen::Vecto
   const double sample = s.tick_font * 2.0;
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const LegendEntry& e = entries[i];
-    const double cy = box.y0 + 0.8 * s.pad + (i + 0.5) * row;
-    const double sx0 = box.x0 + 1.2 * s.pad, sx1 = sx0 + sample;
+    const double cy = box.y0 + 0.8 * s.pad + (i / columns + 0.5) * row;
+    const double sx0 = box.x0 + (i % columns) * col_w + 1.2 * s.pad, sx1 = sx0 + sample;
     if (e.kind == LegendEntry::swatch) {
       const double half = s.tick_font * 0.45;
       const double mid = 0.5 * (sx0 + sx1);
@@ -215,7 +229,7 @@ Box draw_legend(Canvas& c, const std::vector<LegendEntry>& entries, Eigen::Vecto
       }
       draw_marker(c, {0.5 * (sx0 + sx1), cy}, e.marker, s.tick_font * 0.3, e.color);
     }
-    c.text(e.label, sx1 + s.pad, cy, s.tick_font, kBlack, HAlign::left, VAlign::middle);
+    c.text(e.label, sx1 + 1.5 * s.pad, cy, s.tick_font, kBlack, HAlign::left, VAlign::middle);
   }
   return box;
 }
@@ -655,11 +669,16 @@ void draw_panel(Canvas& c, const CategoryMapPanel& panel, const Box& cell, const
     entries.push_back({LegendEntry::swatch, cat.label, Color::from(cat.color)});
   }
   add_overlay_legend(entries, panel.overlays, s);
-  const Eigen::Vector2d lsize = legend_size(entries, s);
-
+  // The legend goes right of the map or below it, whichever leaves the larger map.
+  const double data_w = ex.back() - ex.front(), data_h = ey.back() - ey.front();
   const Margins m = axis_margins(yt, s, !panel.title.empty());
-  const Box plot =
-      place_plot(cell, m, s.font + lsize.x(), true, ex.back() - ex.front(), ey.back() - ey.front());
+  const Box side = place_plot(cell, m, s.font + legend_size(entries, s).x(), true, data_w, data_h);
+  const int columns = legend_columns(entries, s, 0.94 * cell.w());
+  Margins m_below = m;
+  m_below.bottom += legend_size(entries, s, columns).y() + s.pad;
+  const Box below = place_plot(cell, m_below, 0, true, data_w, data_h);
+  const bool legend_below = below.w() > side.w() * 1.05;
+  const Box plot = legend_below ? below : side;
   const Frame f{plot, ex.front(), ex.back(), ey.front(), ey.back()};
   const Ticks xt = fitted_ticks(ex.front(), ex.back(), plot.w(), s.tick_font, true);
   store_frame(f, layout);
@@ -679,7 +698,15 @@ void draw_panel(Canvas& c, const CategoryMapPanel& panel, const Box& cell, const
   c.set_clip(std::nullopt);
   draw_axes(c, f, xt, yt, "x (mm)", "y (mm)", s, false, layout);
   draw_title(c, panel.title, plot, s, yt, layout);
-  layout.legend = draw_legend(c, entries, {plot.x1 + s.font, plot.y0}, s, false).clip();
+  if (legend_below) {
+    const double w = legend_size(entries, s, columns).x();
+    layout.legend =
+        draw_legend(c, entries, {0.5 * (plot.x0 + plot.x1) - 0.5 * w, layout.x_label.y1 + s.pad}, s,
+                    false, columns)
+            .clip();
+  } else {
+    layout.legend = draw_legend(c, entries, {plot.x1 + s.font, plot.y0}, s, false).clip();
+  }
 }
 
 void draw_panel(Canvas& c, const LineChartPanel& panel, const Box& cell, const Style& s,
@@ -846,7 +873,8 @@ void draw_panel(Canvas& c, const MechanismPanel& panel, const Box& cell, const S
     entries.push_back({LegendEntry::line, panel.deformed_label, def_color, false, Marker::none,
                        panel.deformed_mm.empty() ? s.line * 2 : s.line});
   }
-  const Eigen::Vector2d lsize = legend_size(entries, s);
+  const int columns = legend_columns(entries, s, 0.94 * cell.w());
+  const Eigen::Vector2d lsize = legend_size(entries, s, columns);
   Margins m = axis_margins(yt, s, !panel.title.empty());
   m.bottom += lsize.y() + s.pad;
   const Box plot = place_plot(cell, m, 0, true, xh - xl, yh - yl);
@@ -883,9 +911,9 @@ void draw_panel(Canvas& c, const MechanismPanel& panel, const Box& cell, const S
   draw_axes(c, f, xt, yt, "x (mm)", "y (mm)", s, false, layout);
   draw_title(c, panel.title, plot, s, yt, layout);
   const double legend_top = static_cast<double>(layout.x_label.y1) + s.pad;
-  layout.legend =
-      draw_legend(c, entries, {0.5 * (plot.x0 + plot.x1) - 0.5 * lsize.x(), legend_top}, s, false)
-          .clip();
+  layout.legend = draw_legend(c, entries, {0.5 * (plot.x0 + plot.x1) - 0.5 * lsize.x(), legend_top},
+                              s, false, columns)
+                      .clip();
 }
 
 }  // namespace

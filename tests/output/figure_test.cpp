@@ -299,7 +299,7 @@ TEST(CategoryMap, CellsTakeTheirCategoryColour) {
   EXPECT_EQ(pixel(image, L.to_pixel({-35.0, 88.0})), so::qualitative_color(1));   // collision
   EXPECT_EQ(pixel(image, L.to_pixel({62.0, 140.0})), so::qualitative_color(3));   // singular
   EXPECT_GT(dark_pixels(image, L.legend), 50);
-  EXPECT_GT(L.legend.x0, L.plot.x1);
+  EXPECT_TRUE(L.legend.x0 >= L.plot.x1 || L.legend.y0 >= L.plot.y1);  // outside the map
 }
 
 TEST(LineChart, LogLogPointsLandOnTheirDecades) {

@@ -35,6 +35,12 @@ TEST(ColorMap, CoolWarmIsMorelands) {
   EXPECT_GT(sum(192), sum(255));
 }
 
+TEST(ColorMap, ParsesNames) {
+  EXPECT_EQ(so::color_map_from_name("viridis"), so::ColorMapKind::viridis);
+  EXPECT_EQ(so::color_map_from_name("cool-warm"), so::ColorMapKind::cool_warm);
+  EXPECT_FALSE(so::color_map_from_name("jet").has_value());
+}
+
 TEST(Contours, StraightLineOnARamp) {
   so::FieldGrid g;
   g.x_mm = {0, 10, 20, 30};
