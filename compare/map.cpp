@@ -15,6 +15,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "compare/figures.hpp"
 #include "compare/files.hpp"
 #include "compare/progress.hpp"
 #include "compare/table.hpp"
@@ -329,6 +330,10 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
   write_file_atomically((dir / "map.csv").string(), csv);
   write_file_atomically((dir / "timings.csv").string(), tcsv);
   write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
+  if (out.complete && o.figures) {
+    FigureOptions fo;
+    out.figures = write_map_figures(dir.string(), fo);
+  }
   out.summary = std::move(summary);
   return out;
 }

@@ -4,6 +4,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "compare/config.hpp"
 #include "compare/evaluate.hpp"
@@ -32,6 +33,7 @@ struct MapOutcome {
   std::size_t poses_computed = 0;  // this run (the rest came from --resume)
   double seconds = 0;
   nlohmann::json summary;
+  std::vector<std::string> figures;  // files written
 };
 
 // Throws std::invalid_argument for a --resume that does not match the folder's results.

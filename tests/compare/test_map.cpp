@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "compare/figures.hpp"
 #include "compare/files.hpp"
 #include "compare/map.hpp"
 #include "compare/table.hpp"
@@ -187,4 +188,21 @@ TEST(Map, ResumeRefusesAnotherConfiguration) {
   o.stop = nullptr;
   o.resume = true;
   EXPECT_THROW(run_map(config, settings(config), o), std::invalid_argument);
+}
+
+TEST(Map, FiguresAreWrittenFromTheFolder) {
+  const auto dir = scratch("figures");
+  MapOptions o = small(dir);
+  o.grid = make_grid("-200:200,450:650", 5, "21x11");
+  o.figures = true;
+  const Config config = Config::defaults();
+  const auto r = run_map(config, settings(config), o);
+  ASSERT_TRUE(r.complete);
+  for (const char* f : {"workspace.png", "deflection_lumped.png", "frequency_lumped.png"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  FigureOptions fo;
+  fo.width = 800;
+  fo.height = 600;
+  const auto again = write_map_figures(dir.string(), fo);
+  EXPECT_EQ(again.size(), r.figures.size());
 }

@@ -1,0 +1,294 @@
+#include "compare/figures.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "compare/config.hpp"
+#include "compare/evaluate.hpp"
+#include "compare/files.hpp"
+#include "compare/table.hpp"
+#include "mechanism/kinematics.hpp"
+#include "output/figure.hpp"
+
+namespace stiffmap::compare {
+namespace {
+
+namespace fs = std::filesystem;
+using output::FieldGrid;
+using output::HeatMapPanel;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct MapData {
+  CsvTable csv;
+  std::vector<double> x_mm, y_mm;
+  Config config = Config::defaults();
+  Settings settings;
+  std::string load_text;  // "1 N along +y"
+};
+
+MapData load(const std::string& dir) {
+  MapData d;
+  const fs::path p(dir);
+  d.csv = parse_csv(read_file((p / "map.csv").string()));
+  const auto summary = nlohmann::json::parse(read_file((p / "summary.json").string()));
+  d.x_mm = summary.at("grid").at("x_mm").get<std::vector<double>>();
+  d.y_mm = summary.at("grid").at("y_mm").get<std::vector<double>>();
+  if (d.csv.rows.size() != d.x_mm.size() * d.y_mm.size())
+    throw std::runtime_error(dir + "/map.csv has " + std::to_string(d.csv.rows.size()) +
+                             " rows for a grid of " +
+                             std::to_string(d.x_mm.size() * d.y_mm.size()) +
+                             " poses: finish it with `stiffmap map --resume` first");
+  d.config.load_string(summary.at("configuration_toml").get<std::string>(), dir + "/summary.json");
+  d.settings = settings(d.config);
+  const auto& m = d.settings.mech;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "load at B: Fx = %g N, Fy = %g N, Mz = %g N·m", m.load_fx,
+                m.load_fy, m.load_mz);
+  d.load_text = buf;
+  return d;
+}
+
+// A column that exists and holds at least one value (an FE column of a lumped-only run does not).
+bool has(const MapData& d, const std::string& col) {
+  const int c = d.csv.column(col);
+  if (c < 0) return false;
+  for (std::size_t r = 0; r < d.csv.rows.size(); ++r)
+    if (std::isfinite(d.csv.number(r, c))) return true;
+  return false;
+}
+
+output::Rgb reason_color(mechanism::Reason r) {
+  using R = mechanism::Reason;
+  switch (r) {
+    case R::Reachable:
+      return {0, 158, 115};
+    case R::RightLimbOpen:
+      return {213, 94, 0};
+    case R::LeftLimbOpen:
+      return {230, 159, 0};
+    case R::BranchOutside:
+      return {204, 121, 167};
+    case R::CrankOutOfReach:
+      return {240, 228, 66};
+    case R::CursorTooShort:
+      return {86, 180, 233};
+    case R::CursorTooLong:
+      return {0, 114, 178};
+    case R::SingularLimb:
+      return {0, 0, 0};
+    case R::SingularDistal:
+      return {110, 110, 110};
+    case R::SingularCrank:
+      return {140, 81, 10};
+  }
+  return {0, 0, 0};
+}
+
+FieldGrid field(const MapData& d, const std::string& col, double scale) {
+  FieldGrid f;
+  f.x_mm = d.x_mm;
+  f.y_mm = d.y_mm;
+  const int c = d.csv.column(col);
+  f.values.resize(d.csv.rows.size(), kNaN);
+  for (std::size_t r = 0; r < d.csv.rows.size(); ++r) f.values[r] = d.csv.number(r, c) * scale;
+  return f;
+}
+
+output::ColorScale magnitude_scale(const FigureOptions& o,
+                                   const std::optional<std::pair<double, double>>& range) {
+  output::ColorScale s;
+  s.map = o.cool_warm_magnitudes ? output::ColorMapKind::cool_warm : output::ColorMapKind::viridis;
+  if (range) {
+    s.min = range->first;
+    s.max = range->second;
+  }
+  return s;
+}
+
+// Relative errors span from round-off (1e-13) to tens of percent: pick a readable unit.
+std::pair<double, std::string> error_unit(const std::vector<FieldGrid*>& fields) {
+  double mx = 0;
+  for (const auto* f : fields)
+    for (double v : f->values)
+      if (std::isfinite(v)) mx = std::max(mx, std::abs(v));
+  if (mx >= 1e-4 || mx == 0) return {100.0, "%"};
+  const int k = static_cast<int>(std::floor(std::log10(mx)));
+  static const char* sup[] = {"⁰", "¹", "²", "³", "⁴", "⁵", "⁶", "⁷", "⁸", "⁹"};
+  std::string e = "×10⁻";
+  for (char ch : std::to_string(-k)) e += sup[ch - '0'];
+  return {std::pow(10.0, -k), e};
+}
+
+output::Figure figure(const FigureOptions& o, std::string title, int columns) {
+  output::Figure f;
+  f.width = o.width;
+  f.height = o.height;
+  f.title = std::move(title);
+  f.columns = columns;
+  return f;
+}
+
+HeatMapPanel heat(std::string title, FieldGrid f, std::string quantity, std::string unit,
+                  output::ColorScale scale, int contours = 6) {
+  HeatMapPanel p;
+  p.title = std::move(title);
+  p.field = std::move(f);
+  p.quantity = std::move(quantity);
+  p.unit = std::move(unit);
+  p.scale = scale;
+  p.auto_contours = contours;
+  return p;
+}
+
+const char* model_title(const std::string& model) {
+  return model == "lumped" ? "lumped model" : "finite elements";
+}
+
+void deflection_figure(const MapData& d, const FigureOptions& o, const std::string& model,
+                       const fs::path& path, std::vector<std::string>& written) {
+  const std::string p = model + "_passive_", q = model + "_no_passive_";
+  if (!has(d, p + "dx_m") || !has(d, q + "dx_m")) return;
+  auto f = figure(
+      o, std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")", 2);
+  const auto scale = magnitude_scale(o, o.deflection_range_um);
+  f.panels.push_back(
+      heat("(a) δx, with passive chain", field(d, p + "dx_m", 1e6), "δx", "µm", scale));
+  f.panels.push_back(
+      heat("(b) δx, without passive chain", field(d, q + "dx_m", 1e6), "δx", "µm", scale));
+  f.panels.push_back(
+      heat("(c) δy, with passive chain", field(d, p + "dy_m", 1e6), "δy", "µm", scale));
+  f.panels.push_back(
+      heat("(d) δy, without passive chain", field(d, q + "dy_m", 1e6), "δy", "µm", scale));
+  output::save_figure(f, path);
+  written.push_back(path.string());
+}
+
+void frequency_figure(const MapData& d, const FigureOptions& o, const std::string& model,
+                      const fs::path& path, std::vector<std::string>& written) {
+  const std::string p = model + "_passive_f1_hz", q = model + "_no_passive_f1_hz";
+  if (!has(d, p) || !has(d, q)) return;
+  auto f = figure(o, std::string("First natural frequency, ") + model_title(model), 2);
+  f.height = o.height * 5 / 8;
+  const auto scale = magnitude_scale(o, o.frequency_range_hz);
+  f.panels.push_back(heat("(a) f₁, with passive chain", field(d, p, 1), "f₁", "Hz", scale));
+  f.panels.push_back(heat("(b) f₁, without passive chain", field(d, q, 1), "f₁", "Hz", scale));
+  output::save_figure(f, path);
+  written.push_back(path.string());
+}
+
+void error_figure(const MapData& d, const FigureOptions& o, const std::vector<std::string>& cols,
+                  const std::vector<std::string>& titles, const std::string& quantity,
+                  const std::string& title, const fs::path& path,
+                  std::vector<std::string>& written) {
+  for (const auto& c : cols)
+    if (!has(d, c)) return;
+  std::vector<FieldGrid> fields;
+  for (const auto& c : cols) fields.push_back(field(d, c, 1));
+  std::vector<FieldGrid*> ptrs;
+  for (auto& f : fields) ptrs.push_back(&f);
+  const auto [factor, unit] = error_unit(ptrs);
+  auto fig = figure(o, title, 2);
+  if (cols.size() <= 2) fig.height = o.height * 5 / 8;
+  output::ColorScale scale;
+  scale.map = output::ColorMapKind::cool_warm;
+  if (o.error_range_percent && unit == "%") {
+    scale.min = -*o.error_range_percent;
+    scale.max = *o.error_range_percent;
+  }
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    for (double& v : fields[i].values) v *= factor;
+    fig.panels.push_back(heat(titles[i], fields[i], quantity, unit, scale, 0));
+  }
+  output::save_figure(fig, path);
+  written.push_back(path.string());
+}
+
+void workspace_figure(const MapData& d, const FigureOptions& o, const fs::path& path,
+                      std::vector<std::string>& written) {
+  const auto& p = d.settings.mech;
+  const mechanism::Model model(p);
+  mechanism::Data data;
+  // Frame the region where the limbs close (plus a margin), found on a coarse scan.
+  const double reach = (p.L0 + p.link[1].length + p.link[2].length + p.link[5].length) * 1e3;
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (int iy = 0; iy <= 120; ++iy)
+    for (int ix = 0; ix <= 120; ++ix) {
+      const double x = -reach + 2 * reach * ix / 120, y = p.yP * 1e3 + reach * iy / 120;
+      const auto r = mechanism::workspace_check(model, data, {x * 1e-3, y * 1e-3, 0});
+      if (r == mechanism::Reason::RightLimbOpen || r == mechanism::Reason::LeftLimbOpen) continue;
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+  x0 = std::min(x0, d.x_mm.front()), x1 = std::max(x1, d.x_mm.back());
+  y0 = std::min(y0, d.y_mm.front()), y1 = std::max(y1, d.y_mm.back());
+  const double margin = 0.08 * std::max(x1 - x0, y1 - y0);
+  x0 -= margin, x1 += margin, y0 = std::max(0.0, y0 - margin), y1 += margin;
+  constexpr int n = 241;
+  output::CategoryMapPanel panel;
+  for (int i = 0; i < n; ++i) panel.x_mm.push_back(x0 + (x1 - x0) * i / (n - 1));
+  for (int i = 0; i < n; ++i) panel.y_mm.push_back(y0 + (y1 - y0) * i / (n - 1));
+  std::vector<int> seen(mechanism::kReasonCount, 0);
+  for (double y : panel.y_mm)
+    for (double x : panel.x_mm) {
+      const auto r = mechanism::workspace_check(model, data, {x * 1e-3, y * 1e-3, 0});
+      panel.codes.push_back(static_cast<int>(r));
+      seen[static_cast<int>(r)] = 1;
+    }
+  for (int r = 0; r < mechanism::kReasonCount; ++r) {
+    if (!seen[r]) continue;
+    const auto reason = static_cast<mechanism::Reason>(r);
+    std::string label(mechanism::to_key(reason));
+    for (char& ch : label)
+      if (ch == '_') ch = ' ';
+    panel.categories.push_back({r, label, reason_color(reason)});
+  }
+  output::Overlay rect;
+  rect.points_mm = {{d.x_mm.front(), d.y_mm.front()},
+                    {d.x_mm.back(), d.y_mm.front()},
+                    {d.x_mm.back(), d.y_mm.back()},
+                    {d.x_mm.front(), d.y_mm.back()}};
+  rect.closed = true;
+  rect.width_px = 3;
+  rect.label = "mapped region";
+  panel.overlays.push_back(rect);
+  auto f = figure(o, "Workspace (θ_B = 0), coloured by reason", 1);
+  f.panels.push_back(std::move(panel));
+  output::save_figure(f, path);
+  written.push_back(path.string());
+}
+
+}  // namespace
+
+std::vector<std::string> write_map_figures(const std::string& dir, const FigureOptions& o) {
+  const MapData d = load(dir);
+  const fs::path p(dir);
+  std::vector<std::string> written;
+  workspace_figure(d, o, p / "workspace.png", written);
+  deflection_figure(d, o, "lumped", p / "deflection_lumped.png", written);
+  frequency_figure(d, o, "lumped", p / "frequency_lumped.png", written);
+  deflection_figure(d, o, "fe", p / "deflection_fe.png", written);
+  frequency_figure(d, o, "fe", p / "frequency_fe.png", written);
+  error_figure(d, o,
+               {"err_passive_dx_rel", "err_no_passive_dx_rel", "err_passive_dy_rel",
+                "err_no_passive_dy_rel"},
+               {"(a) δx, with passive chain", "(b) δx, without passive chain",
+                "(c) δy, with passive chain", "(d) δy, without passive chain"},
+               "(lumped − FE) / |δ_FE|",
+               "Deflection error of the lumped model against finite elements",
+               p / "error_deflection.png", written);
+  error_figure(d, o,
+               {"err_passive_f1_rel", "err_no_passive_f1_rel", "err_passive_f1_lowest_rel",
+                "err_no_passive_f1_lowest_rel"},
+               {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
+                "(b) f₁ vs its MAC-paired FE mode, without passive chain",
+                "(c) f₁ vs the lowest FE mode, with passive chain",
+                "(d) f₁ vs the lowest FE mode, without passive chain"},
+               "(lumped − FE) / FE", "First-frequency error of the lumped model",
+               p / "error_frequency.png", written);
+  return written;
+}
+
+}  // namespace stiffmap::compare
