@@ -138,18 +138,14 @@ void Canvas::field_cell(double x0, double y0, double x1, double y1, const double
     index = static_cast<int>(scene_.color_maps.size());
     scene_.color_maps.push_back(&map);
   }
-  Batch& b = batch(BatchKind::field, index, static_cast<float>(lo), static_cast<float>(hi));
+  // Values are normalised here in double precision so the GPU's floats only see [0, 1]
+  // (a frequency map of 1234.5 to 1234.6 Hz would otherwise lose its contrast).
+  float t[4];
+  for (int k = 0; k < 4; ++k) t[k] = static_cast<float>((v[k] - lo) / (hi - lo));
+  Batch& b = batch(BatchKind::field, index, 0.0f, 1.0f);
   auto push = [&](double x, double y, float u, float w) {
-    b.vertices.push_back({static_cast<float>(x),
-                          static_cast<float>(y),
-                          0,
-                          0,
-                          0,
-                          1,
-                          u,
-                          w,
-                          {static_cast<float>(v[0]), static_cast<float>(v[1]),
-                           static_cast<float>(v[2]), static_cast<float>(v[3])}});
+    b.vertices.push_back(
+        {static_cast<float>(x), static_cast<float>(y), 0, 0, 0, 1, u, w, {t[0], t[1], t[2], t[3]}});
   };
   if (polygon == nullptr) {
     push(x0, y0, 0, 0);

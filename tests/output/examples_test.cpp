@@ -94,3 +94,30 @@ TEST(Examples, ModeShapes) {
   }
   keep(fig, "modes.png");
 }
+
+TEST(Examples, SmallMagnitudesAndSmallFigure) {
+  so::Figure fig;
+  fig.width = 640;
+  fig.height = 480;
+  fig.columns = 2;
+  fig.title = "Edge cases";
+  so::HeatMapPanel tiny;
+  tiny.title = "tiny values";
+  tiny.field = synthetic::workspace_field(21, 19, 1e-6, false);
+  tiny.quantity = "δ";
+  tiny.unit = "mm";
+  so::HeatMapPanel narrow;
+  narrow.title = "narrow range";
+  narrow.field = synthetic::workspace_field(21, 19, 1.0, false);
+  for (double& v : narrow.field.values) v = 1234.5 + 0.01 * v;
+  narrow.quantity = "f_{1}";
+  narrow.unit = "Hz";
+  so::HeatMapPanel constant;
+  constant.title = "constant";
+  constant.field = synthetic::workspace_field(21, 19, 1.0, false);
+  for (double& v : constant.field.values) v = std::isfinite(v) ? 3.0 : v;
+  constant.quantity = "k";
+  constant.unit = "N/mm";
+  fig.panels = {tiny, narrow, constant, synthetic::convergence_panel()};
+  keep(fig, "edge_cases.png");
+}
