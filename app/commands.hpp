@@ -29,6 +29,18 @@ struct MapArgs {
   bool resume = false;
 };
 
+struct RenderArgs {
+  std::string dir = "results";
+  int width = 1600, height = 1200;  // pixels
+  std::string colormap = "viridis";
+  std::string deflection_range;  // "MIN:MAX" in µm
+  std::string frequency_range;   // "MIN:MAX" in Hz
+  double error_range = 0;        // ± percent; 0 = from the data
+};
+
+// `stiffmap render DIR`: redraw the figures of a map folder.
+int run_render(const RenderArgs& args);
+
 // `stiffmap map`: the main job.
 int run_map(const compare::Config& config, const compare::Settings& settings, const MapArgs& args);
 

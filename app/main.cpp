@@ -81,8 +81,23 @@ int main(int argc, char** argv) {
       cli.add_subcommand("converge", "FE mesh convergence and cost study (not built yet: issue 6)");
   auto* study_cmd = cli.add_subcommand(
       "study", "sweep one configuration key and compare the models (not built yet: issue 6)");
+  app::RenderArgs render;
   auto* render_cmd = cli.add_subcommand(
-      "render", "redraw the figures from the CSV/JSON in a folder (not built yet: issue 7)");
+      "render", "redraw the figures of a map folder from its map.csv and summary.json");
+  render_cmd->add_option("DIR", render.dir, "folder written by `stiffmap map`")->required();
+  render_cmd->add_option("--width", render.width, "figure width in pixels")->capture_default_str();
+  render_cmd->add_option("--height", render.height, "figure height in pixels")
+      ->capture_default_str();
+  render_cmd
+      ->add_option("--colormap", render.colormap,
+                   "colour map of magnitudes: viridis or cool-warm (errors always diverge)")
+      ->capture_default_str();
+  render_cmd->add_option("--deflection-range", render.deflection_range,
+                         "colour range of deflection maps, MIN:MAX in µm (per N of load)");
+  render_cmd->add_option("--frequency-range", render.frequency_range,
+                         "colour range of frequency maps, MIN:MAX in Hz");
+  render_cmd->add_option("--error-range", render.error_range,
+                         "colour range of error maps, ± this many percent");
 
   try {
     cli.parse(argc, argv);
@@ -122,7 +137,7 @@ int main(int argc, char** argv) {
     if (map_cmd->parsed()) return app::run_map(config, settings, map);
     if (converge_cmd->parsed()) return not_built("converge", 6);
     if (study_cmd->parsed()) return not_built("study", 6);
-    if (render_cmd->parsed()) return not_built("render", 7);
+    if (render_cmd->parsed()) return app::run_render(render);
   } catch (const std::exception& e) {
     std::cerr << "stiffmap: error: " << e.what() << "\n";
     return app::kExitFailure;

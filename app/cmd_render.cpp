@@ -1,0 +1,54 @@
+#include <charconv>
+#include <iostream>
+#include <stdexcept>
+
+#include "app/commands.hpp"
+#include "compare/figures.hpp"
+
+namespace stiffmap::app {
+namespace {
+
+double number(const std::string& s, const std::string& option) {
+  double v = 0;
+  auto res = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || res.ec != std::errc() || res.ptr != s.data() + s.size())
+    throw std::invalid_argument(option + ": \"" + s + "\" is not a number");
+  return v;
+}
+
+std::pair<double, double> range(const std::string& s, const std::string& option) {
+  const auto c = s.find(':');
+  if (c == std::string::npos) throw std::invalid_argument(option + " " + s + ": expected MIN:MAX");
+  const double a = number(s.substr(0, c), option), b = number(s.substr(c + 1), option);
+  if (!(a < b)) throw std::invalid_argument(option + " " + s + ": MIN must be below MAX");
+  return {a, b};
+}
+
+}  // namespace
+
+int run_render(const RenderArgs& a) {
+  compare::FigureOptions o;
+  try {
+    if (a.width < 200 || a.height < 150)
+      throw std::invalid_argument("--width/--height: at least 200 x 150 pixels");
+    o.width = a.width;
+    o.height = a.height;
+    if (a.colormap == "cool-warm")
+      o.cool_warm_magnitudes = true;
+    else if (a.colormap != "viridis")
+      throw std::invalid_argument("--colormap " + a.colormap + ": one of viridis, cool-warm");
+    if (!a.deflection_range.empty())
+      o.deflection_range_um = range(a.deflection_range, "--deflection-range");
+    if (!a.frequency_range.empty())
+      o.frequency_range_hz = range(a.frequency_range, "--frequency-range");
+    if (a.error_range > 0) o.error_range_percent = a.error_range;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "stiffmap render: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  const auto written = compare::write_map_figures(a.dir, o);
+  for (const auto& f : written) std::cout << f << "\n";
+  return kExitOk;
+}
+
+}  // namespace stiffmap::app
