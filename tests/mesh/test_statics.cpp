@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cstdio>
 
 #include "common.hpp"
@@ -140,6 +141,92 @@ TEST(Statics, BeamCursorSoftensTheRotation) {
     EXPECT_GT(ratio, 2.0) << pose.x << " " << pose.y;
     EXPECT_LT(ratio, 50.0) << pose.x << " " << pose.y;
   }
+}
+
+// Lumped compliance J' diag(1/k) J'^T with the springs k (the lumped kq, changed by the caller).
+template <class R>
+typename R::MatN compliance_with(const R& r, const Eigen::Matrix<double, R::actuators, 1>& k) {
+  return r.Jprime * k.cwiseInverse().asDiagonal() * r.Jprime.transpose();
+}
+
+// Timoshenko elements add shear flexibility where members carry shear, and only there: links 1
+// and 3 (tip shear V = P: 1/k1 gains 1 / (kappa G A1 L1) in q1's units) and the coupler under the
+// central moment (V = M / (2 L6) along its whole length 2 L6: 1/k7 gains 1 / (2 L6 kappa G A6));
+// two-force links carry none. The FE compliance must equal the lumped one with those springs.
+TEST(Statics, TimoshenkoShearMatchesTheShearCorrectedLumpedSprings) {
+  const mechanism::Params p = mechanism::table1();
+  Options o;
+  o.element = ElementType::Timoshenko;
+  const Model model(p, o);
+  const double G = p.E / (2 * (1 + p.poisson)), kap = p.shear_coefficient;
+  Data data;
+  double worst = 0, growth = 0;
+  for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
+    ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
+    const auto& lp = data.lumped.passive;
+    const auto& ln = data.lumped.no_passive;
+    Eigen::Matrix<double, 7, 1> kp = lp.kq;
+    kp(0) = 1 / (1 / kp(0) + 1 / (kap * G * p.link[1].area * p.link[1].length));
+    kp(1) = 1 / (1 / kp(1) + 1 / (kap * G * p.link[3].area * p.link[3].length));
+    kp(6) = 1 / (1 / kp(6) + 1 / (2 * p.link[6].length * kap * G * p.link[6].area));
+    const Eigen::Matrix<double, 6, 1> kn = kp.head<6>();
+    const double ep =
+        compliance_error(data.result(Variant::Passive).compliance, compliance_with(lp, kp));
+    const double en = compliance_error(
+        data.result(Variant::NoPassive).compliance.topLeftCorner<2, 2>(), compliance_with(ln, kn));
+    EXPECT_LE(ep, 1e-9) << pose.x << " " << pose.y;
+    EXPECT_LE(en, 1e-9) << pose.x << " " << pose.y;
+    worst = std::max({worst, ep, en});
+    growth = std::max(growth, data.result(Variant::Passive).compliance(2, 2) / lp.compliance(2, 2));
+  }
+  std::printf(
+      "[timoshenko] max rel. error vs shear-corrected lumped %.2e; C_tt up to %.1f %% above EB\n",
+      worst, 100 * (growth - 1));
+  EXPECT_GT(growth, 1.01);  // the stubby coupler (L6 / r = 12) makes the shear visible
+}
+
+// A beam platform (link 5's section, m5 spread along it): each half is a cantilever from B loaded
+// at its tip by the two-force link 2 (or 4), so link 2's axial spring gains, in series, the
+// platform's tip compliance along u2: (u2.e)^2 L5 / (E A5) + (u2.n)^2 L5^3 / (3 E I5).
+TEST(Statics, BeamPlatformMatchesTheLumpedModelWithTheCantileverInSeries) {
+  const mechanism::Params p = mechanism::table1();
+  Options o;
+  o.platform = MemberModel::Beam;
+  const Model model(p, o);
+  const double L5 = p.link[5].length, EA = p.E * p.link[5].area, EI = p.E * p.link[5].inertia;
+  Data data;
+  double worst = 0, df = 0;
+  Data rigid;
+  const Model rigid_model(p);
+  for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
+    ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(evaluate(rigid_model, rigid, pose), mechanism::Reason::Reachable);
+    const mechanism::Joints& j = data.mech.joints;
+    const Eigen::Vector2d e(std::cos(pose.theta), std::sin(pose.theta)), n(-e.y(), e.x());
+    const auto tip = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      const Eigen::Vector2d u = (b - a).normalized();
+      return std::pow(u.dot(e), 2) * L5 / EA + std::pow(u.dot(n), 2) * L5 * L5 * L5 / (3 * EI);
+    };
+    const auto& lp = data.lumped.passive;
+    Eigen::Matrix<double, 7, 1> kp = lp.kq;
+    kp(4) = 1 / (1 / kp(4) + tip(j.A1, j.B1));
+    kp(5) = 1 / (1 / kp(5) + tip(j.A2, j.B2));
+    const Eigen::Matrix<double, 6, 1> kn = kp.head<6>();
+    const double ep =
+        compliance_error(data.result(Variant::Passive).compliance, compliance_with(lp, kp));
+    const double en =
+        compliance_error(data.result(Variant::NoPassive).compliance.topLeftCorner<2, 2>(),
+                         compliance_with(data.lumped.no_passive, kn));
+    EXPECT_LE(ep, 1e-9) << pose.x << " " << pose.y;
+    EXPECT_LE(en, 1e-9) << pose.x << " " << pose.y;
+    worst = std::max({worst, ep, en});
+    df = std::max(df, 1 - data.result(Variant::Passive).frequencies_hz[0] /
+                              rigid.result(Variant::Passive).frequencies_hz[0]);
+  }
+  std::printf(
+      "[beam platform] max rel. error vs lumped with cantilevers in series %.2e; f1 down by "
+      "up to %.1f %%\n",
+      worst, 100 * df);
 }
 
 TEST(Statics, UnreachablePoseIsReportedWithItsReason) {

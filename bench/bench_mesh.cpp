@@ -1,0 +1,98 @@
+// Cost of the FE model at one pose (docs/mesh.md, "Benchmarks"): default mesh (8 elements a
+// link), static unit load cases and 6 modes, per variant; cold (a fresh workspace each pose)
+// and remeshed with reuse (the map's case: the next pose on a 5 mm row, same topology).
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "mechanism/kinematics.hpp"
+#include "mesh/model.hpp"
+
+namespace {
+
+using namespace stiffmap;
+
+std::vector<mechanism::Pose> row_poses(const mechanism::Model& m) {
+  std::vector<mechanism::Pose> out;
+  mechanism::Data d;
+  for (int x = -250; x <= 250; x += 5)
+    if (mechanism::workspace_check(m, d, {x * 1e-3, 0.55, 0}) == mechanism::Reason::Reachable)
+      out.push_back({x * 1e-3, 0.55, 0});
+  return out;
+}
+
+void prepare(const mesh::Model& model, mesh::Data& data, const mechanism::Pose& pose) {
+  mechanism::workspace_check(model.mech, data.mech, pose);
+  data.consistent.mech = data.mech;
+  lumped::evaluate(model.consistent, data.consistent, mesh::Variant::Passive);
+  lumped::evaluate(model.consistent, data.consistent, mesh::Variant::NoPassive);
+}
+
+void report(benchmark::State& state, const mesh::Seconds& sum, const mesh::Result& r) {
+  const double n = static_cast<double>(state.iterations());
+  state.counters["mesh_us"] = 1e6 * sum.mesh / n;
+  state.counters["assemble_us"] = 1e6 * sum.assemble / n;
+  state.counters["factor_us"] = 1e6 * sum.factor / n;
+  state.counters["static_us"] = 1e6 * sum.statics / n;
+  state.counters["eigen_us"] = 1e6 * sum.eigen / n;
+  state.counters["dofs"] = r.dofs;
+  state.counters["elements"] = r.elements;
+}
+
+void add(mesh::Seconds& a, const mesh::Seconds& b) {
+  a.mesh += b.mesh;
+  a.assemble += b.assemble;
+  a.factor += b.factor;
+  a.statics += b.statics;
+  a.eigen += b.eigen;
+}
+
+// One variant (0 passive, 1 no passive), the FE part only (mechanism and lumped evaluated outside
+// the timed region).
+void BM_Variant(benchmark::State& state) {
+  const auto variant = state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive;
+  const bool reuse = state.range(1) != 0;
+  const mesh::Model model(mechanism::table1());
+  const auto poses = row_poses(model.mech);
+  std::vector<mesh::Data> prepared(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) prepare(model, prepared[i], poses[i]);
+  mesh::Data data;
+  mesh::Seconds sum;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const mesh::Data& p = prepared[i];
+    if (!reuse) data = mesh::Data{};
+    data.mech = p.mech;
+    data.consistent = p.consistent;
+    state.ResumeTiming();
+    const fem::Status s = mesh::evaluate(model, data, variant, p.consistent);
+    if (!s.ok()) state.SkipWithError(s.message.c_str());
+    add(sum, data.result(variant).seconds);
+    i = (i + 1) % poses.size();
+  }
+  report(state, sum, data.result(variant));
+  state.SetLabel(std::string(variant == mesh::Variant::Passive ? "passive" : "no_passive") +
+                 (reuse ? ", reuse" : ", cold"));
+}
+BENCHMARK(BM_Variant)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"variant", "reuse"})
+    ->Unit(benchmark::kMicrosecond);
+
+// The whole pose as the map calls it: workspace check, lumped (both readings), both FE variants.
+void BM_Pose(benchmark::State& state) {
+  const mesh::Model model(mechanism::table1());
+  const auto poses = row_poses(model.mech);
+  mesh::Data data;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(mesh::evaluate(model, data, poses[i]));
+    i = (i + 1) % poses.size();
+  }
+}
+BENCHMARK(BM_Pose)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
