@@ -87,31 +87,6 @@ void Assembler::assemble(const Model& model, SparseMatrix& K, SparseMatrix& M) c
   }
 }
 
-void multiply_into(const SparseMatrix& A, const SparseMatrix& B, SparseMatrix& C,
-                   Eigen::VectorXd& work) {
-  const int* ap = A.outerIndexPtr();
-  const int* ai = A.innerIndexPtr();
-  const double* ax = A.valuePtr();
-  const int* bp = B.outerIndexPtr();
-  const int* bi = B.innerIndexPtr();
-  const double* bx = B.valuePtr();
-  const int* cp = C.outerIndexPtr();
-  const int* ci = C.innerIndexPtr();
-  double* cx = C.valuePtr();
-  double* w = work.data();
-  for (int col = 0; col < B.cols(); ++col) {
-    for (int k = bp[col]; k < bp[col + 1]; ++k) {
-      const int j = bi[k];
-      const double b = bx[k];
-      for (int p = ap[j]; p < ap[j + 1]; ++p) w[ai[p]] += ax[p] * b;
-    }
-    for (int q = cp[col]; q < cp[col + 1]; ++q) {
-      cx[q] = w[ci[q]];
-      w[ci[q]] = 0.0;
-    }
-  }
-}
-
 SparseMatrix product_pattern(const SparseMatrix& A, const SparseMatrix& B, bool with_diagonal) {
   SparseMatrix C = ones_like(A) * ones_like(B);
   if (with_diagonal) {

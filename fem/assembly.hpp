@@ -26,10 +26,6 @@ class Assembler {
   std::vector<int> diag_pos_;
 };
 
-// C = A B into C's existing pattern (which must contain that of the product); no allocation.
-// work must have A.rows() entries, all zero; it is left zero.
-void multiply_into(const SparseMatrix& A, const SparseMatrix& B, SparseMatrix& C,
-                   Eigen::VectorXd& work);
 // Structural pattern of A B plus the diagonal (values zero).
 SparseMatrix product_pattern(const SparseMatrix& A, const SparseMatrix& B, bool with_diagonal);
 

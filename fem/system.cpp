@@ -21,12 +21,29 @@ System::System(const Model& model) : assembler_(model), dofs_(model) {
   if (T_.nonZeros() != Tt_.nonZeros()) throw ModelError("internal: T pattern mismatch");
   t_from_tt_.resize(T_.nonZeros());
   for (int k = 0; k < T_.nonZeros(); ++k) t_from_tt_[static_cast<int>(T_.valuePtr()[k]) - 1] = k;
-  KT_ = product_pattern(K_, T_, false);
-  MT_ = KT_;
-  Kr_ = product_pattern(Tt_, KT_, true);
+  Kr_ = product_pattern(Tt_, product_pattern(K_, T_, false), true);
   Mr_ = Kr_;
-  work_full_ = Eigen::VectorXd::Zero(num_full());
-  work_red_ = Eigen::VectorXd::Zero(num_reduced());
+  // Flat list of the products T_ia K_ij T_jb: the reduction is then a single pass, fused for
+  // K and M, instead of two sparse-sparse products per matrix.
+  const int* kp = K_.outerIndexPtr();
+  const int* ki = K_.innerIndexPtr();
+  const int* tp = Tt_.outerIndexPtr();  // column e of Tt = row e of T
+  const int* ti = Tt_.innerIndexPtr();
+  for (int j = 0; j < K_.cols(); ++j)
+    for (int q = kp[j]; q < kp[j + 1]; ++q) {
+      const int i = ki[q];
+      for (int pa = tp[i]; pa < tp[i + 1]; ++pa)
+        for (int pb = tp[j]; pb < tp[j + 1]; ++pb) {
+          const int a = ti[pa], b = ti[pb];
+          const int* begin = Kr_.innerIndexPtr() + Kr_.outerIndexPtr()[b];
+          const int* end = Kr_.innerIndexPtr() + Kr_.outerIndexPtr()[b + 1];
+          const int* it = std::lower_bound(begin, end, a);
+          if (it == end || *it != a) throw ModelError("internal: K_r pattern incomplete");
+          terms_.push_back({static_cast<int>(it - Kr_.innerIndexPtr()), q, pa, pb});
+        }
+    }
+  std::sort(terms_.begin(), terms_.end(),
+            [](const Term& x, const Term& y) { return x.dst < y.dst; });
   update(model);
 }
 
@@ -38,10 +55,17 @@ void System::update(const Model& model) {
   const double* tt = Tt_.valuePtr();
   double* t = T_.valuePtr();
   for (std::size_t k = 0; k < t_from_tt_.size(); ++k) t[t_from_tt_[k]] = tt[k];
-  multiply_into(K_, T_, KT_, work_full_);
-  multiply_into(M_, T_, MT_, work_full_);
-  multiply_into(Tt_, KT_, Kr_, work_red_);
-  multiply_into(Tt_, MT_, Mr_, work_red_);
+  const double* k = K_.valuePtr();
+  const double* m = M_.valuePtr();
+  double* kr = Kr_.valuePtr();
+  double* mr = Mr_.valuePtr();
+  std::fill(kr, kr + Kr_.nonZeros(), 0.0);
+  std::fill(mr, mr + Mr_.nonZeros(), 0.0);
+  for (const Term& t : terms_) {
+    const double w = tt[t.ta] * tt[t.tb];
+    kr[t.dst] += w * k[t.src];
+    mr[t.dst] += w * m[t.src];
+  }
 }
 
 void System::reduce(const Eigen::Ref<const Eigen::MatrixXd>& f,

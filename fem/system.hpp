@@ -38,9 +38,16 @@ class System {
  private:
   Assembler assembler_;
   DofMap dofs_;
-  SparseMatrix K_, M_, T_, Tt_, KT_, MT_, Kr_, Mr_;
+  // One term T_ia K_ij T_jb of K_r(a, b) = sum_ij T_ia K_ij T_jb (same for M: shared patterns).
+  struct Term {
+    int dst;  // value index in Kr_ / Mr_
+    int src;  // value index in K_ / M_
+    int ta;   // value index in Tt_ of T_ia
+    int tb;   // value index in Tt_ of T_jb
+  };
+  SparseMatrix K_, M_, T_, Tt_, Kr_, Mr_;
   std::vector<int> t_from_tt_;  // value index in T_ of each value of Tt_
-  Eigen::VectorXd work_full_, work_red_;
+  std::vector<Term> terms_;
 };
 
 }  // namespace stiffmap::fem
