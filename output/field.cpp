@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -168,6 +169,139 @@ std::string format_number(double value, double step) {
   std::string digits = buf;
   const bool zero = digits.find_first_not_of("0.") == std::string::npos;
   return (value < 0 && !zero) ? "\u2212" + digits : digits;
+}
+
+}  // namespace stiffmap::output
+
+namespace stiffmap::output {
+
+FieldGrid extend_to_boundary(const FieldGrid& f) {
+  FieldGrid out = f;
+  const long nx = static_cast<long>(f.nx()), ny = static_cast<long>(f.ny());
+  for (long iy = 0; iy < ny; ++iy) {
+    for (long ix = 0; ix < nx; ++ix) {
+      if (std::isfinite(f.at(ix, iy))) continue;
+      auto value = [&](long x, long y) {
+        return x < 0 || y < 0 || x >= nx || y >= ny ? std::numeric_limits<double>::quiet_NaN()
+                                                    : f.at(x, y);
+      };
+      // Linear extrapolations where two finite nodes line up; the nearest values only if none do.
+      double linear = 0, nearest = 0;
+      int n_linear = 0, n_nearest = 0;
+      for (long dy = -1; dy <= 1; ++dy) {
+        for (long dx = -1; dx <= 1; ++dx) {
+          const double v1 = value(ix + dx, iy + dy), v2 = value(ix + 2 * dx, iy + 2 * dy);
+          if ((dx == 0 && dy == 0) || !std::isfinite(v1)) continue;
+          nearest += v1;
+          ++n_nearest;
+          if (std::isfinite(v2)) {
+            linear += 2 * v1 - v2;
+            ++n_linear;
+          }
+        }
+      }
+      if (n_linear > 0) {
+        out.values[iy * nx + ix] = linear / n_linear;
+      } else if (n_nearest > 0) {
+        out.values[iy * nx + ix] = nearest / n_nearest;
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<Polyline> reachable_part(const FieldGrid& f, std::size_t ix, std::size_t iy) {
+  const Eigen::Vector2d corner[4] = {{f.x_mm[ix], f.y_mm[iy]},
+                                     {f.x_mm[ix + 1], f.y_mm[iy]},
+                                     {f.x_mm[ix + 1], f.y_mm[iy + 1]},
+                                     {f.x_mm[ix], f.y_mm[iy + 1]}};
+  const bool in[4] = {std::isfinite(f.at(ix, iy)), std::isfinite(f.at(ix + 1, iy)),
+                      std::isfinite(f.at(ix + 1, iy + 1)), std::isfinite(f.at(ix, iy + 1))};
+  const int count = in[0] + in[1] + in[2] + in[3];
+  if (count == 0) return {};
+  if (count == 4) return {{corner[0], corner[1], corner[2], corner[3]}};
+  auto mid = [&](int a, int b) { return Eigen::Vector2d(0.5 * (corner[a] + corner[b])); };
+  if (count == 2 && in[0] == in[2]) {
+    std::vector<Polyline> parts;
+    for (int k = 0; k < 4; ++k) {
+      if (in[k]) parts.push_back({corner[k], mid(k, (k + 1) % 4), mid(k, (k + 3) % 4)});
+    }
+    return parts;
+  }
+  Polyline poly;
+  for (int k = 0; k < 4; ++k) {
+    if (in[k]) poly.push_back(corner[k]);
+    if (in[k] != in[(k + 1) % 4]) poly.push_back(mid(k, (k + 1) % 4));
+  }
+  return {poly};
+}
+
+namespace {
+
+// Cyrus–Beck: the parameter interval of a + t (b - a), t in [0, 1], inside a convex CCW polygon.
+bool clip_to_convex(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Polyline& poly,
+                    double& t_lo, double& t_hi) {
+  t_lo = 0;
+  t_hi = 1;
+  const Eigen::Vector2d d = b - a;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Eigen::Vector2d p = poly[i], e = poly[(i + 1) % poly.size()] - p;
+    const double num = e.x() * (a - p).y() - e.y() * (a - p).x();
+    const double den = e.x() * d.y() - e.y() * d.x();
+    if (std::abs(den) < 1e-300) {
+      if (num < 0) return false;
+      continue;
+    }
+    const double t = -num / den;
+    if (den > 0) {
+      t_lo = std::max(t_lo, t);
+    } else {
+      t_hi = std::min(t_hi, t);
+    }
+  }
+  return t_hi - t_lo > 1e-12;
+}
+
+}  // namespace
+
+std::vector<Polyline> contour_lines_to_boundary(const FieldGrid& field, double level) {
+  const FieldGrid extended = extend_to_boundary(field);
+  std::vector<Polyline> out;
+  constexpr double kEps = 1e-9;
+  for (const Polyline& line : contour_lines(extended, level)) {
+    Polyline piece;
+    auto flush = [&] {
+      if (piece.size() > 1) out.push_back(piece);
+      piece.clear();
+    };
+    for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+      const Eigen::Vector2d a = line[i], b = line[i + 1];
+      const Eigen::Vector2d m = 0.5 * (a + b);
+      const auto cx = std::upper_bound(field.x_mm.begin(), field.x_mm.end(), m.x());
+      const auto cy = std::upper_bound(field.y_mm.begin(), field.y_mm.end(), m.y());
+      const std::size_t ix =
+          std::clamp<std::size_t>(cx - field.x_mm.begin(), 1, field.nx() - 1) - 1;
+      const std::size_t iy =
+          std::clamp<std::size_t>(cy - field.y_mm.begin(), 1, field.ny() - 1) - 1;
+      bool kept = false;
+      for (const Polyline& part : reachable_part(field, ix, iy)) {
+        double lo, hi;
+        if (!clip_to_convex(a, b, part, lo, hi)) continue;
+        kept = true;
+        const Eigen::Vector2d p = a + lo * (b - a), q = a + hi * (b - a);
+        if (lo > kEps || piece.empty()) {
+          flush();
+          piece.push_back(p);
+        }
+        piece.push_back(q);
+        if (hi < 1 - kEps) flush();
+        break;
+      }
+      if (!kept) flush();
+    }
+    flush();
+  }
+  return out;
 }
 
 }  // namespace stiffmap::output

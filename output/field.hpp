@@ -27,6 +27,22 @@ using Polyline = std::vector<Eigen::Vector2d>;
 // cell-centre average.
 std::vector<Polyline> contour_lines(const FieldGrid& field, double level);
 
+// NaN nodes with a finite node among their 8 neighbours get the mean of the linear extrapolations
+// 2 v(n1) - v(n2) along the directions where neighbour n1 and the next node n2 are finite (the mean
+// of the finite neighbours if no direction has both); the rest stay NaN. Gives boundary cells
+// values to draw their reachable part with, so colours and contours continue to the boundary
+// (exactly for a linear field).
+FieldGrid extend_to_boundary(const FieldGrid& field);
+
+// The reachable part of cell (ix, iy) (corners (ix, iy) to (ix+1, iy+1)), in mm, as 0, 1 or 2
+// convex counter-clockwise polygons: marching squares on the finite/NaN indicator, cut at the edge
+// midpoints; two opposite reachable corners give two triangles (as contour_lines' saddle rule).
+std::vector<Polyline> reachable_part(const FieldGrid& field, std::size_t ix, std::size_t iy);
+
+// Iso-lines that continue into boundary cells: contour_lines of extend_to_boundary(field), clipped
+// to the reachable parts of the cells.
+std::vector<Polyline> contour_lines_to_boundary(const FieldGrid& field, double level);
+
 // Tick positions: multiples of 1, 2 or 5 × 10^k inside [lo, hi], about `target` of them.
 std::vector<double> nice_ticks(double lo, double hi, int target = 5);
 double nice_step(double lo, double hi, int target = 5);

@@ -382,7 +382,7 @@ void draw_contours(Canvas& c, const Frame& f, const FieldGrid& field,
     const std::string label = format_number(level, step);
     const TextExtent ext = Canvas::measure(label, s.tick_font);
     const double gap = 0.5 * ext.width + s.pad;
-    for (const Polyline& line : contour_lines(field, level)) {
+    for (const Polyline& line : contour_lines_to_boundary(field, level)) {
       Polyline px;
       for (const auto& p : line) px.push_back(f.p(p));
       double length = 0;
@@ -546,6 +546,7 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
 
   c.set_clip(plot.clip());
   if (any_unreachable) c.rect(plot.x0, plot.y0, plot.x1, plot.y1, Color::from(kUnreachableGrey));
+  const FieldGrid extended = extend_to_boundary(field);
   for (std::size_t iy = 0; iy + 1 < field.ny(); ++iy) {
     for (std::size_t ix = 0; ix + 1 < field.nx(); ++ix) {
       // Corner order of Canvas::field_cell: top-left, top-right, bottom-left, bottom-right.
@@ -557,42 +558,17 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
         c.field_cell(x_left, y_top, x_right, y_bottom, v, map, lo, hi);
         continue;
       }
-      // A cell on the reachability boundary: fill the part nearer its reachable corners, cut at
-      // edge midpoints (marching squares on the reachable/unreachable indicator, matching the
-      // boundary line). Unreachable corners take the mean of the reachable ones.
-      double sum = 0;
-      int finite = 0;
-      for (double x : v) {
-        if (std::isfinite(x)) {
-          sum += x;
-          ++finite;
-        }
+      // A cell on the reachability boundary: fill only its reachable part (cut at the edge
+      // midpoints, matching the boundary line); unreachable corners borrow their reachable
+      // neighbours' mean so colours and contours continue to the boundary.
+      const double e[4] = {extended.at(ix, iy + 1), extended.at(ix + 1, iy + 1),
+                           extended.at(ix, iy), extended.at(ix + 1, iy)};
+      if (!finite4(e)) continue;
+      for (const Polyline& part : reachable_part(field, ix, iy)) {
+        std::vector<Eigen::Vector2d> px;
+        for (const auto& p : part) px.push_back(f.p(p));
+        c.field_cell(x_left, y_top, x_right, y_bottom, e, map, lo, hi, &px);
       }
-      if (finite == 0) continue;
-      double filled[4];
-      for (int k = 0; k < 4; ++k) filled[k] = std::isfinite(v[k]) ? v[k] : sum / finite;
-      // Corners clockwise on screen: top-left, top-right, bottom-right, bottom-left.
-      const Eigen::Vector2d corner[4] = {
-          {x_left, y_top}, {x_right, y_top}, {x_right, y_bottom}, {x_left, y_bottom}};
-      const bool in[4] = {std::isfinite(v[0]), std::isfinite(v[1]), std::isfinite(v[3]),
-                          std::isfinite(v[2])};
-      const bool saddle = finite == 2 && in[0] == in[2];
-      if (saddle) {
-        for (int k = 0; k < 4; ++k) {
-          if (!in[k]) continue;
-          const std::vector<Eigen::Vector2d> tri = {corner[k],
-                                                    0.5 * (corner[k] + corner[(k + 1) % 4]),
-                                                    0.5 * (corner[k] + corner[(k + 3) % 4])};
-          c.field_cell(x_left, y_top, x_right, y_bottom, filled, map, lo, hi, &tri);
-        }
-        continue;
-      }
-      std::vector<Eigen::Vector2d> poly;
-      for (int k = 0; k < 4; ++k) {
-        if (in[k]) poly.push_back(corner[k]);
-        if (in[k] != in[(k + 1) % 4]) poly.push_back(0.5 * (corner[k] + corner[(k + 1) % 4]));
-      }
-      c.field_cell(x_left, y_top, x_right, y_bottom, filled, map, lo, hi, &poly);
     }
   }
   std::vector<double> levels = panel.contour_levels;

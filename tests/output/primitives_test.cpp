@@ -110,3 +110,58 @@ TEST(Font, RasterisesDejaVuWithSuperscripts) {
             first_ink_row(plain, 0));
   EXPECT_GT(so::rasterize_text("x (mm)", 30).width, so::rasterize_text("x (mm)", 15).width);
 }
+
+namespace {
+
+double area(const so::Polyline& p) {
+  double a = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto& u = p[i];
+    const auto& v = p[(i + 1) % p.size()];
+    a += u.x() * v.y() - u.y() * v.x();
+  }
+  return 0.5 * a;
+}
+
+so::FieldGrid unit_cell(double v00, double v10, double v01, double v11) {
+  return {{0.0, 1.0}, {0.0, 1.0}, {v00, v10, v01, v11}};
+}
+
+}  // namespace
+
+TEST(Boundary, ReachablePartOfACell) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto one = so::reachable_part(unit_cell(1, nan, nan, nan), 0, 0);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_NEAR(area(one[0]), 0.125, 1e-12);  // counter-clockwise, so positive
+  auto three = so::reachable_part(unit_cell(1, 1, 1, nan), 0, 0);
+  ASSERT_EQ(three.size(), 1u);
+  EXPECT_NEAR(area(three[0]), 0.875, 1e-12);
+  auto saddle = so::reachable_part(unit_cell(1, nan, nan, 1), 0, 0);
+  ASSERT_EQ(saddle.size(), 2u);
+  EXPECT_NEAR(area(saddle[0]) + area(saddle[1]), 0.25, 1e-12);
+  EXPECT_TRUE(so::reachable_part(unit_cell(nan, nan, nan, nan), 0, 0).empty());
+  EXPECT_NEAR(area(so::reachable_part(unit_cell(1, 2, 3, 4), 0, 0).at(0)), 1.0, 1e-12);
+}
+
+TEST(Boundary, ContoursReachTheBoundaryOfALinearField) {
+  so::FieldGrid g;
+  g.x_mm = {0, 10, 20, 30, 40};
+  g.y_mm = {0, 10, 20};
+  for (double y : g.y_mm) {
+    for (double x : g.x_mm)
+      g.values.push_back(x > 35 ? std::numeric_limits<double>::quiet_NaN() : x + 0 * y);
+  }
+  const so::FieldGrid e = so::extend_to_boundary(g);
+  EXPECT_NEAR(e.at(4, 1), 40.0, 1e-12);  // linear extrapolation is exact
+  // x = 33 mm lies in the boundary cells (reachable up to 35 mm): plain marching squares skips
+  // them, the boundary-aware version draws the line.
+  EXPECT_TRUE(so::contour_lines(g, 33.0).empty());
+  const auto lines = so::contour_lines_to_boundary(g, 33.0);
+  ASSERT_EQ(lines.size(), 1u);
+  for (const auto& p : lines[0]) EXPECT_NEAR(p.x(), 33.0, 1e-9);
+  EXPECT_NEAR(lines[0].front().y(), 0.0, 1e-9);
+  EXPECT_NEAR(lines[0].back().y(), 20.0, 1e-9);
+  // Beyond the midpoint cut nothing is drawn.
+  EXPECT_TRUE(so::contour_lines_to_boundary(g, 37.0).empty());
+}
