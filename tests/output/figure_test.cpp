@@ -377,3 +377,14 @@ TEST(Mechanism, FeMeshOverlayIsDrawnInItsColour) {
   EXPECT_EQ(A.x_min, B.x_min);
   EXPECT_EQ(A.plot.x1 - A.plot.x0, B.plot.x1 - B.plot.x0);
 }
+
+TEST(HeatMap, NarrowRangeFarFromZeroKeepsItsContrast) {
+  so::HeatMapPanel p = ramp_panel(false);
+  // 100000 to 100000.01: in single precision (ulp 0.0078 there) the ramp would be two steps.
+  for (double& v : p.field.values) v = 1e5 + 1e-4 * v;
+  const so::DrawnFigure drawn = so::draw_figure(single(p));
+  const so::Image image = so::render_scene(drawn.scene);
+  const so::PanelLayout& L = drawn.layout.panels.at(0);
+  EXPECT_TRUE(near_color(pixel(image, L.to_pixel({25.0, 40.0})), so::viridis().at(0.25)));
+  EXPECT_TRUE(near_color(pixel(image, L.to_pixel({75.0, 40.0})), so::viridis().at(0.75)));
+}
