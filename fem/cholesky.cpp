@@ -67,7 +67,7 @@ class Factor : public Decomposition {
     }
   }
 
-  void solve_raw(const double* b, double* out, int ncols) const {
+  void solve_raw(const double* b, double* out, int ncols, int sys = CHOLMOD_A) const {
     cholmod_dense B;
     B.nrow = L()->n;
     B.ncol = static_cast<std::size_t>(ncols);
@@ -77,7 +77,7 @@ class Factor : public Decomposition {
     B.z = nullptr;
     B.xtype = CHOLMOD_REAL;
     B.dtype = CHOLMOD_DOUBLE;
-    cholmod_solve2(CHOLMOD_A, L(), &B, nullptr, &x_, nullptr, &y_, &e_,
+    cholmod_solve2(sys, L(), &B, nullptr, &x_, nullptr, &y_, &e_,
                    &const_cast<Factor*>(this)->cholmod());
     const double* r = static_cast<const double*>(x_->x);
     std::copy(r, r + B.nzmax, out);
@@ -223,6 +223,11 @@ Status Cholesky::solve(const Eigen::Ref<const Eigen::MatrixXd>& B,
 }
 
 void Cholesky::solve(const double* b, double* x) const { impl_->factor.solve_raw(b, x, 1); }
+
+void Cholesky::solve_part(Part part, const double* b, double* x) const {
+  static constexpr int sys[4] = {CHOLMOD_L, CHOLMOD_Lt, CHOLMOD_P, CHOLMOD_Pt};
+  impl_->factor.solve_raw(b, x, 1, sys[static_cast<int>(part)]);
+}
 
 const Eigen::VectorXd& Cholesky::null_vector() const { return impl_->null; }
 int Cholesky::size() const { return static_cast<int>(impl_->diag.size()); }

@@ -42,6 +42,10 @@ class Cholesky {
   // x = A^{-1} b for one vector of size(); reuses CHOLMOD workspace, no allocation.
   void solve(const double* b, double* x) const;
 
+  // Parts of A^{-1} = P^T L^{-T} L^{-1} P (P A P^T = L L^T): x = L^{-1} b, L^{-T} b, P b, P^T b.
+  enum class Part { L, Lt, P, Pt };
+  void solve_part(Part part, const double* b, double* x) const;
+
   // Approximate null vector of the last matrix that failed to factorize (inverse iteration on
   // A + eps diag(A)); empty if none or if A + eps diag(A) is itself indefinite.
   const Eigen::VectorXd& null_vector() const;

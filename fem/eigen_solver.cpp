@@ -1,5 +1,6 @@
 #include "fem/eigen_solver.hpp"
 
+#include <Spectra/SymEigsSolver.h>
 #include <Spectra/SymGEigsShiftSolver.h>
 
 #include <Eigen/Eigenvalues>
@@ -69,6 +70,7 @@ class ShiftInvertOp {
   void perform_op(const double* x_in, double* y_out) const { active_->solve(x_in, y_out); }
 
   const Status& status() const { return status_; }
+  const Cholesky& active() const { return *active_; }
 
  private:
   Cholesky& chol_;
@@ -98,6 +100,29 @@ class MassOp {
 
  private:
   const SparseMatrix& M_;
+};
+
+// Spectra OpType for the standard form: y = L^{-1} P M P^T L^{-T} x.
+class StandardOp {
+ public:
+  using Scalar = double;
+  StandardOp(const Cholesky& chol, const SparseMatrix& M, Eigen::VectorXd& a, Eigen::VectorXd& b)
+      : chol_(chol), M_(M), a_(a), b_(b) {}
+  Eigen::Index rows() const { return M_.rows(); }
+  Eigen::Index cols() const { return M_.cols(); }
+  void perform_op(const double* x_in, double* y_out) const {
+    chol_.solve_part(Cholesky::Part::Lt, x_in, a_.data());
+    chol_.solve_part(Cholesky::Part::Pt, a_.data(), b_.data());
+    a_.noalias() = M_ * b_;
+    chol_.solve_part(Cholesky::Part::P, a_.data(), b_.data());
+    chol_.solve_part(Cholesky::Part::L, b_.data(), y_out);
+  }
+
+ private:
+  const Cholesky& chol_;
+  const SparseMatrix& M_;
+  Eigen::VectorXd& a_;
+  Eigen::VectorXd& b_;
 };
 
 // Ascending order and a deterministic sign (largest component positive).
@@ -130,7 +155,7 @@ struct EigenSolver::Impl {
   Cholesky chol;
   SparseMatrix A;
   ShiftInvertOp op;
-  Eigen::VectorXd start;
+  Eigen::VectorXd start, work_a, work_b;
   explicit Impl(CholeskyOptions o) : chol(o), op(chol, A) {}
 };
 
@@ -139,6 +164,63 @@ EigenSolver::~EigenSolver() = default;
 EigenSolver::EigenSolver(EigenSolver&&) noexcept = default;
 EigenSolver& EigenSolver::operator=(EigenSolver&&) noexcept = default;
 const Cholesky& EigenSolver::cholesky() const { return impl_->chol; }
+
+Status EigenSolver::solve_standard(const Cholesky& chol, const SparseMatrix& Mr,
+                                   const EigenOptions& options, double sigma, bool warm, int ncv,
+                                   Modes& out) {
+  const int n = static_cast<int>(Mr.rows());
+  const int k = options.num_modes;
+  Impl& d = *impl_;
+  d.work_a.resize(n);
+  d.work_b.resize(n);
+  StandardOp sop(chol, Mr, d.work_a, d.work_b);
+  std::ostringstream attempts;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    try {
+      Spectra::SymEigsSolver<StandardOp> eigs(sop, k, ncv);
+      if (warm && d.start.allFinite() && d.start.norm() > 0.0) {
+        // y0 = C L^T P x0 = L^{-1} P M x0: the start vector mapped to y, one power step ahead.
+        Eigen::VectorXd y0(n);
+        d.work_a.noalias() = Mr * d.start;
+        chol.solve_part(Cholesky::Part::P, d.work_a.data(), d.work_b.data());
+        chol.solve_part(Cholesky::Part::L, d.work_b.data(), y0.data());
+        eigs.init(y0.data());
+      } else {
+        eigs.init();
+      }
+      const Eigen::Index nconv =
+          eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance);
+      if (eigs.info() == Spectra::CompInfo::Successful && nconv >= k) {
+        const Eigen::VectorXd nu = eigs.eigenvalues();
+        const Eigen::MatrixXd Y = eigs.eigenvectors();
+        out.eigenvalues.resize(k);
+        out.shapes.resize(n, k);
+        for (int j = 0; j < k; ++j) {
+          out.eigenvalues[j] = sigma + 1.0 / nu[j];
+          chol.solve_part(Cholesky::Part::Lt, Y.col(j).data(), d.work_a.data());
+          chol.solve_part(Cholesky::Part::Pt, d.work_a.data(), out.shapes.col(j).data());
+          out.shapes.col(j) /= std::sqrt(out.shapes.col(j).dot(Mr * out.shapes.col(j)));
+        }
+        out.shift = sigma;
+        out.operations = eigs.num_operations();
+        out.restarts = eigs.num_iterations();
+        if (!out.eigenvalues.allFinite() || !out.shapes.allFinite())
+          return Status::failure(StatusCode::NumericalIssue, "EigenSolver: non-finite result");
+        finish(out);
+        return Status::success();
+      }
+      attempts << (attempt ? "; " : "") << "ncv=" << ncv << " maxit=" << options.max_iterations
+               << " tol=" << options.tolerance << ": " << nconv << " of " << k << " converged";
+    } catch (const std::exception& e) {
+      attempts << (attempt ? "; " : "") << "ncv=" << ncv << ": " << e.what();
+    }
+    if (ncv == n) break;
+    ncv = std::min(n, 2 * ncv);
+  }
+  return Status::failure(StatusCode::NoConvergence,
+                         "EigenSolver (standard form): Lanczos did not converge with sigma=" +
+                             std::to_string(sigma) + " (" + attempts.str() + ")");
+}
 
 Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
                           const EigenOptions& options, Modes& out) {
@@ -193,6 +275,8 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
 
   const bool warm = options.start && options.start->rows() == n && options.start->cols() > 0;
   if (warm) impl_->start = options.start->rowwise().sum();
+  if (options.method == EigenMethod::StandardShiftInvert)
+    return solve_standard(op.active(), Mr, options, sigma, warm, ncv, out);
   MassOp bop(Mr);
   std::ostringstream attempts;
   for (int attempt = 0; attempt < 2; ++attempt) {

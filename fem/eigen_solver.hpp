@@ -9,8 +9,18 @@
 
 namespace stiffmap::fem {
 
+enum class EigenMethod {
+  // Spectra SymGEigsShiftSolver, ShiftInvert mode: Lanczos in the M inner product.
+  GeneralizedShiftInvert,
+  // Same shift and factor, reduced to the standard problem L^{-1} P M P^T L^{-T} y = y / (lambda
+  // - sigma) with P (K - sigma M) P^T = L L^T, solved by Spectra SymEigsSolver: no M products in
+  // the orthogonalization (measured faster, see docs/fem.md).
+  StandardShiftInvert,
+};
+
 struct EigenOptions {
   int num_modes = 6;
+  EigenMethod method = EigenMethod::GeneralizedShiftInvert;
   // Shift sigma of (K - sigma M)^{-1} M. Default (NaN): 0 when K_r is positive definite, else a
   // small negative value (rigid-body modes); see docs/fem.md.
   double shift = std::numeric_limits<double>::quiet_NaN();
@@ -55,6 +65,8 @@ class EigenSolver {
   const Cholesky& cholesky() const;
 
  private:
+  Status solve_standard(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,
+                        double sigma, bool warm, int ncv, Modes& out);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -147,6 +147,25 @@ TEST(Constraints, ReducedMatricesAreSymmetricPositiveDefiniteAndMatchDense) {
   EXPECT_GT(solver.cholesky().min_pivot_ratio(), 1e-11);
 }
 
+TEST(Cholesky, PartsComposeToTheFullSolve) {
+  // A^{-1} b = P^T L^{-T} L^{-1} P b, for both factor layouts.
+  Model m = straight_beam(10, 1.0, 0.4, steel(), Support::Clamped, Support::Pinned);
+  System sys(m);
+  for (CholmodMode mode : {CholmodMode::Simplicial, CholmodMode::Supernodal}) {
+    Cholesky chol(CholeskyOptions{mode});
+    ASSERT_TRUE(chol.factorize(sys.Kr()).ok());
+    const int n = sys.num_reduced();
+    Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, -1.0, 2.0), x(n), t1(n), t2(n), y(n);
+    chol.solve(b.data(), x.data());
+    chol.solve_part(Cholesky::Part::P, b.data(), t1.data());
+    chol.solve_part(Cholesky::Part::L, t1.data(), t2.data());
+    chol.solve_part(Cholesky::Part::Lt, t2.data(), t1.data());
+    chol.solve_part(Cholesky::Part::Pt, t1.data(), y.data());
+    EXPECT_LE((x - y).norm(), 1e-12 * x.norm());
+    EXPECT_LE((sys.Kr() * x - b).norm(), 1e-6 * b.norm());  // cond(K_r) ~ 1e9
+  }
+}
+
 TEST(Constraints, SupernodalAndAutoModesAgreeWithSimplicial) {
   Model m = straight_beam(40, 1.0, 0.3, steel(), Support::Clamped, Support::Pinned);
   System sys(m);

@@ -76,31 +76,36 @@ TEST_P(BeamFrequencies, MatchClosedFormWith32Elements) {
   const int n = 32, elastic = 6;
   Model m = straight_beam(n, L, 0.0, s, c.left, c.right);
   System sys(m);
-  EigenSolver solver;
-  EigenOptions opt;
-  opt.num_modes = c.rigid + elastic;
-  Modes modes;
-  const Status st = solver.solve(sys, opt, modes);
-  ASSERT_TRUE(st.ok()) << st.message;
-  const double lu = lambda_unit(s, L);
-  // A zero eigenvalue is resolved only to ~ eps lambda_max; 100 eps max_j K_jj / M_jj bounds it.
-  double lambda_max = 0.0;
-  for (int j = 0; j < sys.num_reduced(); ++j)
-    lambda_max = std::max(lambda_max, sys.Kr().coeff(j, j) / sys.Mr().coeff(j, j));
-  for (int j = 0; j < c.rigid; ++j)
-    EXPECT_NEAR(modes.eigenvalues[j], 0.0, 100 * 2.2e-16 * lambda_max) << c.name << " rigid " << j;
-  for (int k = 1; k <= elastic; ++k) {
-    const double beta = c.sign == 0.0 ? k * std::numbers::pi : beam_root(k, c.sign);
-    const double omega = beta * beta * std::sqrt(lu);
-    const double err = std::sqrt(modes.eigenvalues[c.rigid + k - 1]) / omega - 1.0;
-    const double leading = std::pow(beta * L / n, 4) / 1440.0;
-    if (k <= c.strict) {
-      EXPECT_LE(std::abs(err), 1e-6) << c.name << " mode " << k;
+  for (EigenMethod method :
+       {EigenMethod::GeneralizedShiftInvert, EigenMethod::StandardShiftInvert}) {
+    EigenSolver solver;
+    EigenOptions opt;
+    opt.num_modes = c.rigid + elastic;
+    opt.method = method;
+    Modes modes;
+    const Status st = solver.solve(sys, opt, modes);
+    ASSERT_TRUE(st.ok()) << st.message;
+    const double lu = lambda_unit(s, L);
+    // A zero eigenvalue is resolved only to ~ eps lambda_max; 100 eps max_j K_jj / M_jj bounds it.
+    double lambda_max = 0.0;
+    for (int j = 0; j < sys.num_reduced(); ++j)
+      lambda_max = std::max(lambda_max, sys.Kr().coeff(j, j) / sys.Mr().coeff(j, j));
+    for (int j = 0; j < c.rigid; ++j)
+      EXPECT_NEAR(modes.eigenvalues[j], 0.0, 100 * 2.2e-16 * lambda_max)
+          << c.name << " rigid " << j;
+    for (int k = 1; k <= elastic; ++k) {
+      const double beta = c.sign == 0.0 ? k * std::numbers::pi : beam_root(k, c.sign);
+      const double omega = beta * beta * std::sqrt(lu);
+      const double err = std::sqrt(modes.eigenvalues[c.rigid + k - 1]) / omega - 1.0;
+      const double leading = std::pow(beta * L / n, 4) / 1440.0;
+      if (k <= c.strict) {
+        EXPECT_LE(std::abs(err), 1e-6) << c.name << " mode " << k;
+      }
+      EXPECT_GE(err / leading, 0.97) << c.name << " mode " << k;
+      EXPECT_LE(err / leading, 1.001) << c.name << " mode " << k;
     }
-    EXPECT_GE(err / leading, 0.97) << c.name << " mode " << k;
-    EXPECT_LE(err / leading, 1.001) << c.name << " mode " << k;
+    expect_valid_modes(sys.Kr(), sys.Mr(), modes, lu);
   }
-  expect_valid_modes(sys.Kr(), sys.Mr(), modes, lu);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -160,13 +165,18 @@ TEST(Eigen, SparseMatchesDenseOnInclinedFrameWithEverything) {
     EigenSolver solver;
     EigenOptions opt;
     opt.num_modes = 6;
-    Modes sparse, dense;
+    Modes sparse, dense, standard;
     Status st = solver.solve(sys, opt, sparse);
     ASSERT_TRUE(st.ok()) << st.message;
+    opt.method = EigenMethod::StandardShiftInvert;
+    st = solver.solve(sys, opt, standard);
+    ASSERT_TRUE(st.ok()) << st.message;
+    expect_valid_modes(sys.Kr(), sys.Mr(), standard, sparse.eigenvalues[0]);
     st = solve_dense_eigen(sys.Kr(), sys.Mr(), 6, dense);
     ASSERT_TRUE(st.ok()) << st.message;
     for (int j = 0; j < 6; ++j) {
       EXPECT_NEAR(sparse.eigenvalues[j], dense.eigenvalues[j], 1e-9 * dense.eigenvalues[j]);
+      EXPECT_NEAR(standard.eigenvalues[j], dense.eigenvalues[j], 1e-9 * dense.eigenvalues[j]);
       // Same mode up to sign (finish() fixes the sign by the largest component).
       EXPECT_LE((sparse.shapes.col(j) - dense.shapes.col(j)).cwiseAbs().maxCoeff(),
                 1e-6 * dense.shapes.col(j).cwiseAbs().maxCoeff());
@@ -241,6 +251,13 @@ TEST(Eigen, WarmStartReproducesColdResultAtNeighbouringConfiguration) {
   EXPECT_EQ(solver.cholesky().factorizations(), before);
   for (int j = 0; j < 6; ++j)
     EXPECT_NEAR(shared.eigenvalues[j], cold.eigenvalues[j], 1e-9 * cold.eigenvalues[j]);
+  // Standard-form variant, warm-started and on the shared factor: same pairs.
+  opt.method = EigenMethod::StandardShiftInvert;
+  Modes standard;
+  ASSERT_TRUE(solver.solve(sys, opt, standard).ok());
+  for (int j = 0; j < 6; ++j)
+    EXPECT_NEAR(standard.eigenvalues[j], cold.eigenvalues[j], 1e-9 * cold.eigenvalues[j]);
+  expect_valid_modes(sys.Kr(), sys.Mr(), standard, standard.eigenvalues[0]);
 }
 
 TEST(Eigen, ExplicitShiftAndBadInputs) {
