@@ -72,8 +72,9 @@ void BM_Variant(benchmark::State& state) {
     i = (i + 1) % poses.size();
   }
   report(state, sum, data.result(variant));
-  state.SetLabel(std::string(variant == mesh::Variant::Passive ? "passive" : "no_passive") +
-                 (reuse ? ", reuse" : ", cold"));
+  static const char* const labels[2][2] = {{"passive, cold", "passive, reuse"},
+                                           {"no_passive, cold", "no_passive, reuse"}};
+  state.SetLabel(labels[variant == mesh::Variant::Passive ? 0 : 1][reuse ? 1 : 0]);
 }
 BENCHMARK(BM_Variant)
     ->ArgsProduct({{0, 1}, {0, 1}})

@@ -118,13 +118,19 @@ class Mesh {
   // cases F_x, F_y[, M_z] at B, and the M-normalised mode shapes, one column each.
   const Eigen::MatrixXd& unit_displacements() const { return U_; }
   const Eigen::MatrixXd& mode_shapes() const { return modes_full_; }
-  const fem::Modes& modes() const { return modes_; }  // reduced, as the eigen solver gave them
+  const fem::Modes& modes() const { return modes_; }
+  const fem::StaticSolver& static_solver() const { return statics_; }
+  const fem::EigenSolver& eigen_solver() const {
+    return eigen_;
+  }  // reduced, as the eigen solver gave them
   int node_B() const { return node_B_; }
   // Node at joint or member end, for tests: the first and last node of member m.
   int first_node(Member m) const { return ends_[static_cast<int>(m)][0]; }
   int last_node(Member m) const { return ends_[static_cast<int>(m)][1]; }
   // Elements of every member at the last build (the topology key).
   const std::vector<int>& counts() const { return counts_; }
+  // The next solve starts cold: a map's results must not depend on which pose a thread did last.
+  void clear_warm_start() { warm_.resize(0, 0); }
 
  private:
   friend struct Access;

@@ -205,7 +205,14 @@ TEST(Reuse, RemeshedResultsEqualColdResults) {
       EXPECT_EQ(a.matched_to_lumped, b.matched_to_lumped);
     }
   }
-  EXPECT_EQ(reused, 2 * (static_cast<int>(test::spread_poses(model.mech).size()) - 1));
+  const int poses = static_cast<int>(test::spread_poses(model.mech).size());
+  EXPECT_EQ(reused, 2 * (poses - 1));
+  // One symbolic analysis per topology, one numeric factorization per pose.
+  for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+    EXPECT_EQ(warm.mesh(v).static_solver().cholesky().analyses(), 1);
+    EXPECT_EQ(warm.mesh(v).static_solver().cholesky().factorizations(), poses);
+    EXPECT_EQ(warm.mesh(v).eigen_solver().cholesky().analyses(), 1);
+  }
 }
 
 // With a target element length the beam cursor's element count follows its length: a new
