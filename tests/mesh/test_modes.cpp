@@ -207,11 +207,12 @@ TEST(Reuse, RemeshedResultsEqualColdResults) {
   }
   const int poses = static_cast<int>(test::spread_poses(model.mech).size());
   EXPECT_EQ(reused, 2 * (poses - 1));
-  // One symbolic analysis per topology, one numeric factorization per pose.
+  // One symbolic analysis per topology, one numeric factorization per pose, shared by the
+  // eigen solve (its own factor is never used).
   for (Variant v : {Variant::Passive, Variant::NoPassive}) {
     EXPECT_EQ(warm.mesh(v).static_solver().cholesky().analyses(), 1);
     EXPECT_EQ(warm.mesh(v).static_solver().cholesky().factorizations(), poses);
-    EXPECT_EQ(warm.mesh(v).eigen_solver().cholesky().analyses(), 1);
+    EXPECT_EQ(warm.mesh(v).eigen_solver().cholesky().factorizations(), 0);
   }
 }
 
