@@ -6,6 +6,7 @@
 
 #include "lumped/model.hpp"
 #include "mechanism/kinematics.hpp"
+#include "mesh/model.hpp"
 
 namespace stiffmap::compare {
 namespace {
@@ -45,7 +46,40 @@ void copy_lumped(const R& res, VariantResult& out) {
   out.platform_modes.topRows(n) = res.modes;
 }
 
+void copy_fe(const mesh::Result& res, VariantResult& out) {
+  if (!res.status.ok()) {
+    out.computed = false;
+    out.error = res.status.message.empty() ? fem::to_string(res.status.code) : res.status.message;
+    return;
+  }
+  out.computed = true;
+  out.deflection = res.deflection;
+  out.compliance = res.compliance;
+  out.frequencies_hz = res.frequencies_hz;
+  out.platform_modes = res.platform_modes;
+  out.platform_share = res.platform_share;
+  out.matched_to_lumped = res.matched_to_lumped;
+  out.mac = res.mac;
+  out.dofs = res.dofs;
+  out.elements = res.elements;
+  out.stages = {res.seconds.mesh, res.seconds.assemble, res.seconds.factor, res.seconds.statics,
+                res.seconds.eigen};
+  out.seconds = res.seconds.total();
+}
+
 }  // namespace
+
+struct Evaluator::Impl {
+  Impl(const Settings& s, Selection sel)
+      : settings(s), selection(sel), lumped(s.mech, s.lumped), fe(s.mech, s.fe, s.lumped) {}
+
+  Settings settings;
+  Selection selection;
+  lumped::Model lumped;
+  lumped::Data lumped_data;
+  mesh::Model fe;
+  mesh::Data fe_data;
+};
 
 double relative(double a, double b) {
   if (!std::isfinite(a) || !std::isfinite(b) || b == 0)
@@ -53,22 +87,13 @@ double relative(double a, double b) {
   return (a - b) / std::abs(b);
 }
 
-struct Evaluator::Impl {
-  Impl(const Settings& s, Selection sel) : settings(s), selection(sel), lumped(s.mech, s.lumped) {}
-
-  Settings settings;
-  Selection selection;
-  lumped::Model lumped;
-  lumped::Data lumped_data;
-};
-
 Evaluator::Evaluator(const Settings& settings, Selection selection)
     : impl_(std::make_unique<Impl>(settings, selection)) {}
 Evaluator::~Evaluator() = default;
 Evaluator::Evaluator(Evaluator&&) noexcept = default;
 Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
 
-PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool /*warm*/) {
+PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
   Impl& m = *impl_;
   PoseResult out;
   out.x_mm = x_mm;
@@ -94,9 +119,33 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool /*warm*/) {
       copy_lumped(m.lumped_data.no_passive, r);
     }
   }
+  if (m.selection.model[1]) {
+    // The MAC pairs FE modes with the lumped modes of this pose: both variants are needed
+    // even when only the FE columns are asked for.
+    if (!m.selection.model[0]) lumped::evaluate(m.lumped, m.lumped_data, pose);
+    auto& fd = m.fe_data;
+    fd.mech = m.lumped_data.mech;
+    lumped::evaluate(m.fe.consistent, fd.consistent, pose);
+    const lumped::Variant lv[2] = {lumped::Variant::Passive, lumped::Variant::NoPassive};
+    for (int v = 0; v < 2; ++v) {
+      if (!m.selection.variant[v]) continue;
+      if (!warm) fd.mesh(lv[v]).clear_warm_start();
+      (void)mesh::evaluate(m.fe, fd, lv[v], m.lumped_data);
+      copy_fe(fd.result(lv[v]), out.r[1][v]);
+    }
+  }
   return out;
 }
 
-Evaluator::FeShape Evaluator::fe_shape(VariantKind) const { return {}; }
+Evaluator::FeShape Evaluator::fe_shape(VariantKind v) const {
+  FeShape s;
+  const auto& mesh = impl_->fe_data.mesh(v == VariantKind::Passive ? lumped::Variant::Passive
+                                                                   : lumped::Variant::NoPassive);
+  if (!mesh.built()) return s;
+  for (const auto& n : mesh.fem_model().nodes()) s.nodes.emplace_back(n.x, n.y);
+  for (const auto& b : mesh.fem_model().beams()) s.elements.emplace_back(b.n1, b.n2);
+  s.modes = mesh.mode_shapes();
+  return s;
+}
 
 }  // namespace stiffmap::compare
