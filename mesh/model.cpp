@@ -371,7 +371,7 @@ struct Access {
         res.participation(l, i) = ll > 0 ? num * num / ll : 0.0;
       }
     }
-    res.matched_to_lumped = pair_modes(res.participation);
+    res.matched_to_lumped = pair_modes(res.participation, kMinParticipation);
     for (int l = 0; l < N; ++l)
       res.mac[l] = res.matched_to_lumped[l] >= 0 ? res.mac_matrix(l, res.matched_to_lumped[l]) : 0;
     res.seconds.eigen = seconds_since(t);
@@ -385,7 +385,7 @@ double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::Matr
   return den > 0 ? num * num / den : 0.0;
 }
 
-std::vector<int> pair_modes(const Eigen::MatrixXd& score) {
+std::vector<int> pair_modes(const Eigen::MatrixXd& score, double min_score) {
   const int rows = static_cast<int>(score.rows()), cols = static_cast<int>(score.cols());
   std::vector<int> match(rows, -1);
   std::vector<bool> used(cols, false);
@@ -397,6 +397,7 @@ std::vector<int> pair_modes(const Eigen::MatrixXd& score) {
       for (int j = 0; j < cols; ++j)
         if (!used[j] && score(i, j) > best) best = score(i, j), bi = i, bj = j;
     }
+    if (best < min_score) break;
     match[bi] = bj;
     used[bj] = true;
   }

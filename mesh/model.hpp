@@ -183,7 +183,14 @@ void build_mesh(const Model& model, Data& data, Variant variant);
 double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& W);
 
 // Greedy pairing by descending score (Result::participation), each FE mode (column) used at most
-// once: for each lumped mode (row) the FE mode paired with it, -1 when there are fewer FE modes.
-std::vector<int> pair_modes(const Eigen::MatrixXd& score);
+// once, pairs scoring below min_score left out: for each lumped mode (row) the FE mode paired
+// with it, or -1.
+std::vector<int> pair_modes(const Eigen::MatrixXd& score, double min_score = 0.0);
+
+// A lumped mode is paired only with an FE mode carrying more than half of its modal mass: since
+// the participations of one lumped mode over all FE modes sum to about 1, at most one FE mode
+// can, and a lumped mode whose counterpart lies above the k computed modes stays unpaired (-1)
+// instead of being given a wrong one.
+inline constexpr double kMinParticipation = 0.5;
 
 }  // namespace stiffmap::mesh

@@ -168,6 +168,14 @@ TEST(Modes, PlatformShareSeparatesGlobalFromLocalModes) {
     EXPECT_GT(r.mac[l], 0.9) << "lumped mode " << l + 1;
   }
   EXPECT_GE(local, 2);  // at least links 2 and 4 bending
+  EXPECT_EQ(r.matched_to_lumped, (std::vector<int>{0, 1, 6}));
+
+  // With the default 6 modes the rotation mode (FE mode 7 here) is not among them: lumped mode 3
+  // stays unpaired rather than taking a local mode.
+  const Model six(mechanism::table1());
+  ASSERT_EQ(evaluate(six, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
+  EXPECT_EQ(data.result(Variant::Passive).matched_to_lumped, (std::vector<int>{0, 1, -1}));
+  EXPECT_EQ(data.result(Variant::Passive).mac[2], 0.0);
 }
 
 TEST(Modes, PairingIsGreedyByDescendingScoreWithoutReuse) {
@@ -177,6 +185,7 @@ TEST(Modes, PairingIsGreedyByDescendingScoreWithoutReuse) {
       0.00, 0.00, 0.30, 0.20;
   EXPECT_EQ(pair_modes(m), (std::vector<int>{2, 1, 3}));
   EXPECT_EQ(pair_modes(m.leftCols(2)), (std::vector<int>{0, 1, -1}));
+  EXPECT_EQ(pair_modes(m, 0.5), (std::vector<int>{2, 1, -1}));
   const Eigen::Matrix3d W = Eigen::Vector3d(2, 3, 0.01).asDiagonal();
   const Eigen::Vector3d a(1, 2, 30), b(-0.5, 0.1, 4);
   EXPECT_NEAR(mac(a, -7 * a, W), 1, 1e-15);
@@ -245,7 +254,7 @@ TEST(Modes, NoZeroOrNegativeEigenvalueInTheDefaultWorkspace) {
   const Model model(mechanism::table1());
   Data data;
   int poses = 0;
-  double lowest = 1e300;
+  double lowest = 1e300, worst_mac = 1;
   for (int ix = -250; ix <= 250; ix += 20)
     for (int iy = 450; iy <= 650; iy += 20) {
       if (evaluate(model, data, {ix * 1e-3, iy * 1e-3, 0}) != mechanism::Reason::Reachable)
@@ -256,11 +265,17 @@ TEST(Modes, NoZeroOrNegativeEigenvalueInTheDefaultWorkspace) {
         ASSERT_TRUE(r.status.ok()) << ix << " " << iy << ": " << r.status.message;
         ASSERT_EQ(r.frequencies_hz.size(), 6u);
         EXPECT_GT(r.frequencies_hz[0], 1.0) << ix << " " << iy;
+        // Lumped f1 and f2 find their FE counterparts among the 6 modes everywhere.
+        EXPECT_GE(r.matched_to_lumped[0], 0) << ix << " " << iy;
+        EXPECT_GE(r.matched_to_lumped[1], 0) << ix << " " << iy;
+        worst_mac = std::min({worst_mac, r.mac[0], r.mac[1]});
         lowest = std::min(lowest, r.frequencies_hz[0]);
       }
     }
-  std::printf("[workspace] %d reachable poses on the 20 mm grid, lowest FE f1 %.1f Hz\n", poses,
-              lowest);
+  std::printf(
+      "[workspace] %d reachable poses on the 20 mm grid, lowest FE f1 %.1f Hz, lowest MAC "
+      "of the f1/f2 pairs %.4f\n",
+      poses, lowest, worst_mac);
   EXPECT_GT(poses, 100);
 }
 
