@@ -170,7 +170,7 @@ struct Access {
     if (rigid_platform) {
       b1 = node(j.B1);
       b2 = node(j.B2);
-      rigid = {b1, b2};
+      if (build) rigid = {b1, b2};
     } else {
       b2 = node(j.B2);
       member(Member::Platform, b2, j.B2, j.B, count(Member::Platform) / 2, B);
@@ -180,7 +180,7 @@ struct Access {
     if (chain) {
       if (rigid_cursor) {
         top = node(j.C6);
-        rigid.push_back(top);
+        if (build) rigid.push_back(top);
       } else {
         top = member(Member::Cursor, B, j.B, j.C6, count(Member::Cursor));
       }
@@ -239,8 +239,10 @@ struct Access {
       f.fix(B, fem::Dof::Rz);
   }
 
-  static std::vector<int> topology(const Model& model, const mechanism::Data& md, Variant v) {
-    std::vector<int> c(kMemberCount, 0);
+  // Element count of every member at this pose, into c (no allocation once sized).
+  static void topology(const Model& model, const mechanism::Data& md, Variant v,
+                       std::vector<int>& c) {
+    c.assign(kMemberCount, 0);
     const auto set = [&](Member id, double length) {
       c[static_cast<int>(id)] = model.elements_for(length);
     };
@@ -257,13 +259,12 @@ struct Access {
       set(Member::Coupler8, model.mech.L6);
       if (model.options.cursor == MemberModel::Beam) set(Member::Cursor, md.cursor_length);
     }
-    return c;
   }
 
   // Returns true when the previous topology was reused.
   static bool mesh(const Model& model, const mechanism::Data& md, Variant v, Mesh& m) {
     std::vector<int>& counts = m.scratch_counts_;
-    counts = topology(model, md, v);
+    topology(model, md, v, counts);
     const bool reuse = m.system_ && counts == m.counts_;
     Access a{m, model, !reuse};
     a.layout(md, v, counts);

@@ -229,6 +229,25 @@ TEST(Statics, BeamPlatformMatchesTheLumpedModelWithTheCantileverInSeries) {
       worst, 100 * df);
 }
 
+// An actuator spring of 1e-12 N m/rad leaves the limbs free to swing: K_r is singular to
+// working precision. The result says so (fem's Mechanism status naming the motion), no throw,
+// no NaN in the result.
+TEST(Statics, SingularSystemIsReportedNotThrown) {
+  mechanism::Params p = mechanism::table1();
+  p.actuator_stiffness = 1e-12;
+  const Model model(p);
+  Data data;
+  ASSERT_EQ(evaluate(model, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
+  for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+    const Result& r = data.result(v);
+    EXPECT_EQ(r.status.code, fem::StatusCode::Mechanism);
+    EXPECT_FALSE(r.status.message.empty());
+    EXPECT_TRUE(r.compliance.allFinite());
+    EXPECT_TRUE(r.frequencies_hz.empty());
+  }
+  std::printf("[singular] %s\n", data.result(Variant::NoPassive).status.message.c_str());
+}
+
 TEST(Statics, UnreachablePoseIsReportedWithItsReason) {
   const Model model(mechanism::table1());
   Data data;
