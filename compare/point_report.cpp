@@ -37,6 +37,18 @@ nlohmann::ordered_json variant_json(const VariantResult& r, VariantKind v, bool 
   j["stiffness"] = matrix_json(C.inverse());
   j["frequencies_hz"] = r.frequencies_hz;
   if (lumped && v == VariantKind::Passive) j["k7_Nm_per_rad"] = r.k7;
+  if (!lumped) {
+    j["matched_to_lumped"] = r.matched_to_lumped;
+    j["mac"] = r.mac;
+    j["platform_share"] = r.platform_share;
+    j["dofs"] = r.dofs;
+    j["elements"] = r.elements;
+    j["seconds"] = {{"mesh", r.stages.mesh},
+                    {"assemble", r.stages.assemble},
+                    {"factor", r.stages.factor},
+                    {"static", r.stages.statics},
+                    {"eigen", r.stages.eigen}};
+  }
   return j;
 }
 
@@ -116,68 +128,80 @@ std::string point_text(const Settings& settings, const PoseResult& p) {
   point("C6", jt.C6);
 
   const auto& mp = settings.mech;
-  for (ModelKind m : {ModelKind::Lumped, ModelKind::Fe}) {
-    const VariantResult& a = p.at(m, VariantKind::Passive);
-    const VariantResult& b = p.at(m, VariantKind::NoPassive);
-    if (!a.computed && !b.computed) continue;
-    append(s, "\n%s model, load at B: F_x = %g N, F_y = %g N, M_z = %g N m\n",
-           m == ModelKind::Lumped ? "Lumped" : "FE", mp.load_fx, mp.load_fy, mp.load_mz);
-    append(s, "  %-22s %22s %22s\n", "", "with passive chain", "without");
-    const auto row = [&](const char* label, const char* unit, double scale, auto get, bool has_a,
-                         bool has_b) {
-      char va[32] = "-", vb[32] = "-";
-      if (has_a) std::snprintf(va, sizeof va, "%.4f %s", get(a) * scale, unit);
-      if (has_b) std::snprintf(vb, sizeof vb, "%.4f %s", get(b) * scale, unit);
-      s += "  " + pad(label, 22, false) + " " + pad(va, 22, true) + " " + pad(vb, 22, true) + "\n";
+  append(s, "\nLoad at B: F_x = %g N, F_y = %g N, M_z = %g N m\n", mp.load_fx, mp.load_fy,
+         mp.load_mz);
+  for (VariantKind v : {VariantKind::Passive, VariantKind::NoPassive}) {
+    const VariantResult& a = p.at(ModelKind::Lumped, v);
+    const VariantResult& b = p.at(ModelKind::Fe, v);
+    if (!a.computed && !b.computed && a.error.empty() && b.error.empty()) continue;
+    const int n = pose_dofs(v);
+    append(s, "\n%s\n",
+           v == VariantKind::Passive ? "With the passive chain (x_B, y_B, theta_B)"
+                                     : "Without the passive chain (x_B, y_B)");
+    s += "  " + pad("", 30, false) + pad("lumped", 20, true) + pad("FE", 20, true) +
+         pad("lumped vs FE", 16, true) + "\n";
+    // scale: the size below which a difference is round-off, not a model difference
+    const auto row = [&](const std::string& label, const char* unit, double factor, double va,
+                         bool has_a, double vb, bool has_b, double scale) {
+      char ta[40] = "-", tb[40] = "-", td[40] = "";
+      if (has_a) std::snprintf(ta, sizeof ta, "%.4f %s", va * factor, unit);
+      if (has_b) std::snprintf(tb, sizeof tb, "%.4f %s", vb * factor, unit);
+      if (has_a && has_b) {
+        if (std::abs(vb) > 1e-9 * scale)
+          std::snprintf(td, sizeof td, "%+.3g %%", 100 * (va - vb) / std::abs(vb));
+        else
+          std::snprintf(td, sizeof td, "~0 both");
+      }
+      s += "  " + pad(label, 30, false) + pad(ta, 20, true) + pad(tb, 20, true) +
+           pad(td, 16, true) + "\n";
     };
-    row(
-        "deflection x_B", "µm", 1e6, [](const VariantResult& r) { return r.deflection(0); },
-        a.computed, b.computed);
-    row(
-        "deflection y_B", "µm", 1e6, [](const VariantResult& r) { return r.deflection(1); },
-        a.computed, b.computed);
-    row(
-        "rotation theta_B", "µrad", 1e6, [](const VariantResult& r) { return r.deflection(2); },
-        a.computed, false);
-    if (m == ModelKind::Lumped)
-      row(
-          "k7", "N m/rad", 1, [](const VariantResult& r) { return r.k7; }, a.computed, false);
-    const std::size_t nf = std::max(a.frequencies_hz.size(), b.frequencies_hz.size());
-    for (std::size_t i = 0; i < nf; ++i) {
-      char label[24];
-      std::snprintf(label, sizeof label, "f%zu", i + 1);
-      row(
-          label, "Hz", 1, [i](const VariantResult& r) { return r.frequencies_hz[i]; },
-          a.computed && i < a.frequencies_hz.size(), b.computed && i < b.frequencies_hz.size());
+    const double dscale = std::max(a.deflection.head<2>().norm(), b.deflection.head<2>().norm());
+    row("deflection x_B", "µm", 1e6, a.deflection(0), a.computed, b.deflection(0), b.computed,
+        dscale);
+    row("deflection y_B", "µm", 1e6, a.deflection(1), a.computed, b.deflection(1), b.computed,
+        dscale);
+    if (n == 3)
+      row("rotation theta_B", "µrad", 1e6, a.deflection(2), a.computed, b.deflection(2), b.computed,
+          dscale / mp.link[5].length);
+    static const char* names[3][3] = {
+        {"C_xx", "C_xy", "C_xtheta"}, {"", "C_yy", "C_ytheta"}, {"", "", "C_thetatheta"}};
+    static const char* units[3][3] = {
+        {"µm/N", "µm/N", "µm/(N m)"}, {"", "µm/N", "µm/(N m)"}, {"", "", "µrad/(N m)"}};
+    const double cscale =
+        std::max(a.compliance.cwiseAbs().maxCoeff(), b.compliance.cwiseAbs().maxCoeff());
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i <= j; ++i)
+        row(std::string("compliance ") + names[i][j], units[i][j], 1e6, a.compliance(i, j),
+            a.computed, b.compliance(i, j), b.computed, cscale);
+    if (v == VariantKind::Passive && a.computed)
+      row("k7 (Eq. 20)", "N m/rad", 1, a.k7, true, 0, false, 1);
+    for (std::size_t i = 0; i < a.frequencies_hz.size(); ++i) {
+      int jf = -1;
+      if (b.computed && i < b.matched_to_lumped.size()) jf = b.matched_to_lumped[i];
+      char label[64];
+      if (jf >= 0)
+        std::snprintf(label, sizeof label, "f%zu  (FE mode %d, MAC %.3f)", i + 1, jf + 1, b.mac[i]);
+      else
+        std::snprintf(label, sizeof label, "f%zu  (no FE mode paired)", i + 1);
+      const bool has_b = jf >= 0 && jf < static_cast<int>(b.frequencies_hz.size());
+      row(label, "Hz", 1, a.frequencies_hz[i], a.computed, has_b ? b.frequencies_hz[jf] : 0, has_b,
+          1);
     }
-    for (VariantKind v : {VariantKind::Passive, VariantKind::NoPassive}) {
-      const VariantResult& r = p.at(m, v);
-      if (!r.computed) continue;
-      const int n = pose_dofs(v);
-      const Eigen::MatrixXd C = compliance_block(r, n);
-      const Eigen::MatrixXd K = C.inverse();
-      // Row i, column j: displacement i per load j (x, y in m; theta in rad; loads N, N m).
-      static const char* cu[3][3] = {{"µm/N", "µm/N", "µm/(N m)"},
-                                     {"µm/N", "µm/N", "µm/(N m)"},
-                                     {"µrad/N", "µrad/N", "µrad/(N m)"}};
-      static const char* ku[3][3] = {
-          {"N/m", "N/m", "N/rad"}, {"N/m", "N/m", "N/rad"}, {"N m/m", "N m/m", "N m/rad"}};
-      append(s, "  compliance %s (rows x, y%s):\n", name(v), n == 3 ? ", theta" : "");
-      for (int i = 0; i < n; ++i) {
-        s += "   ";
-        for (int j = 0; j < n; ++j) {
-          append(s, " %12.5f ", C(i, j) * 1e6);
-          s += pad(cu[i][j], 10, false);
-        }
-        s += "\n";
-      }
-      append(s, "  stiffness %s:\n", name(v));
-      for (int i = 0; i < n; ++i) {
-        s += "   ";
-        for (int j = 0; j < n; ++j) append(s, " %12.5e %-10s", K(i, j), ku[i][j]);
-        s += "\n";
-      }
+    if (b.computed) {
+      s += "  FE modes (Hz, share of modal mass in platform motion):\n   ";
+      for (std::size_t j = 0; j < b.frequencies_hz.size(); ++j)
+        append(s, " %d: %.2f (%.2f)", static_cast<int>(j + 1), b.frequencies_hz[j],
+               j < b.platform_share.size() ? b.platform_share[j] : 0.0);
+      append(s,
+             "\n  FE mesh: %d elements, %d unknowns; time mesh %.1f µs, assemble %.1f µs, "
+             "factor %.1f µs, static %.1f µs, eigen %.1f µs (total %.1f µs)\n",
+             b.elements, b.dofs, b.stages.mesh * 1e6, b.stages.assemble * 1e6,
+             b.stages.factor * 1e6, b.stages.statics * 1e6, b.stages.eigen * 1e6, b.seconds * 1e6);
     }
+    if (a.computed) append(s, "  lumped time %.2f µs\n", a.seconds * 1e6);
+    for (const auto* r : {&a, &b})
+      if (!r->error.empty())
+        append(s, "  %s failed: %s\n", r == &a ? "lumped" : "FE", r->error.c_str());
   }
   return s;
 }
