@@ -315,6 +315,9 @@ struct Access {
     res.deflection.setZero();
     res.frequencies_hz.clear();
     res.platform_share.clear();
+    res.platform_modes.setZero();
+    res.mac_matrix.setZero();
+    res.participation.setZero();
     res.matched_to_lumped.assign(N, -1);
     res.mac.assign(N, 0.0);
     res.seconds.statics = res.seconds.eigen = 0;
