@@ -144,6 +144,14 @@ Evaluator::FeShape Evaluator::fe_shape(VariantKind v) const {
   if (!mesh.built()) return s;
   for (const auto& n : mesh.fem_model().nodes()) s.nodes.emplace_back(n.x, n.y);
   for (const auto& b : mesh.fem_model().beams()) s.elements.emplace_back(b.n1, b.n2);
+  if (impl_->settings.fe.platform == mesh::MemberModel::Rigid) {
+    // The rigid platform has no elements: draw it (and a rigid cursor) between its nodes.
+    const int B = mesh.node_B();
+    s.elements.emplace_back(mesh.last_node(mesh::Member::Link2), B);
+    s.elements.emplace_back(B, mesh.last_node(mesh::Member::Link4));
+    if (v == VariantKind::Passive && impl_->settings.fe.cursor == mesh::MemberModel::Rigid)
+      s.elements.emplace_back(B, mesh.last_node(mesh::Member::Coupler7));
+  }
   s.modes = mesh.mode_shapes();
   return s;
 }

@@ -260,6 +260,111 @@ void workspace_figure(const MapData& d, const FigureOptions& o, const fs::path& 
   written.push_back(path.string());
 }
 
+output::MechanismDrawing drawing(const mechanism::Joints& j) {
+  auto mm = [](const mechanism::Vec2& v) { return Eigen::Vector2d(v * 1e3); };
+  output::MechanismDrawing d;
+  d.links = {{mm(j.O1), mm(j.A1)}, {mm(j.A1), mm(j.B1)}, {mm(j.O2), mm(j.A2)},
+             {mm(j.A2), mm(j.B2)}, {mm(j.B2), mm(j.B1)}, {mm(j.B), mm(j.C6)},
+             {mm(j.P7), mm(j.C7)}, {mm(j.P8), mm(j.C8)}, {mm(j.C7), mm(j.C8)}};
+  d.joints = {mm(j.A1), mm(j.A2), mm(j.B1), mm(j.B2), mm(j.C7), mm(j.C8), mm(j.C6), mm(j.B)};
+  d.ground = {mm(j.O1), mm(j.O2), mm(j.P7), mm(j.P8)};
+  return d;
+}
+
+// The lowest FE modes of the full mechanism at the grid's centre pose, each beside the lumped
+// mode it is paired with (MAC on the platform coordinates).
+void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path,
+                  std::vector<std::string>& written) {
+  const double xc = d.x_mm[d.x_mm.size() / 2], yc = d.y_mm[d.y_mm.size() / 2];
+  Evaluator ev(d.settings, Selection{});
+  const PoseResult p = ev.evaluate(xc, yc);
+  const auto& fe = p.at(ModelKind::Fe, VariantKind::Passive);
+  const auto& lu = p.at(ModelKind::Lumped, VariantKind::Passive);
+  if (!fe.computed || !lu.computed) return;
+  const auto shape = ev.fe_shape(VariantKind::Passive);
+  const mechanism::Model model(d.settings.mech);
+  mechanism::Data md;
+  mechanism::workspace_check(model, md, {xc * 1e-3, yc * 1e-3, 0});
+  const auto base = drawing(md.joints);
+
+  std::vector<output::Polyline> mesh;
+  for (const auto& [a, b] : shape.elements)
+    mesh.push_back({shape.nodes[a] * 1e3, shape.nodes[b] * 1e3});
+  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  for (const auto& n : shape.nodes) lo = lo.cwiseMin(n * 1e3), hi = hi.cwiseMax(n * 1e3);
+  const double size = (hi - lo).maxCoeff(), amplitude = 0.08 * size;
+  const Eigen::Vector2d margin = Eigen::Vector2d::Constant(amplitude * 1.6);
+
+  const int nmodes = std::min<int>(6, static_cast<int>(fe.frequencies_hz.size()));
+  auto fig = figure(o, "", 4);
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "Lowest FE modes at x_B = %g mm, y_B = %g mm, with the paired lumped modes "
+                "(with passive chain)",
+                xc, yc);
+  fig.title = buf;
+  fig.height = o.height;
+  for (int j = 0; j < nmodes; ++j) {
+    output::MechanismPanel fp;
+    fp.view_min_mm = lo - margin;
+    fp.view_max_mm = hi + margin;
+    fp.pose = base;
+    fp.mesh_mm = mesh;
+    const Eigen::VectorXd u = shape.modes.col(j);
+    double umax = 0;
+    for (std::size_t n = 0; n < shape.nodes.size(); ++n)
+      umax = std::max(umax, u.segment<2>(3 * static_cast<Eigen::Index>(n)).norm());
+    const double s = umax > 0 ? amplitude * 1e-3 / umax : 0;  // amplitude is in mm, u in m
+    for (const auto& [a, b] : shape.elements)
+      fp.deformed_mm.push_back({(shape.nodes[a] + s * u.segment<2>(3 * a)) * 1e3,
+                                (shape.nodes[b] + s * u.segment<2>(3 * b)) * 1e3});
+    fp.pose_label = "mechanism at rest";
+    std::snprintf(buf, sizeof buf, "FE mode %d: %.1f Hz (share at B %.2f)", j + 1,
+                  fe.frequencies_hz[j],
+                  j < static_cast<int>(fe.platform_share.size()) ? fe.platform_share[j] : 0.0);
+    fp.title = buf;
+    fp.deformed_label = "FE mode shape (scaled)";
+    fig.panels.push_back(fp);
+
+    output::MechanismPanel lp;
+    lp.view_min_mm = fp.view_min_mm;
+    lp.view_max_mm = fp.view_max_mm;
+    lp.pose = base;
+    lp.pose_label = "mechanism at rest";
+    int i = -1;
+    for (std::size_t k = 0; k < fe.matched_to_lumped.size(); ++k)
+      if (fe.matched_to_lumped[k] == j) i = static_cast<int>(k);
+    if (i < 0) {
+      lp.title = "no lumped counterpart (local link mode)";
+      fig.panels.push_back(lp);
+      continue;
+    }
+    // Same platform motion as the FE mode, up to the scale: align the sign, then displace the
+    // rigid-link mechanism through its inverse kinematics.
+    Eigen::Vector3d phi = lu.platform_modes.col(i);
+    const Eigen::Vector3d fb = fe.platform_modes.col(j);
+    if (phi.dot(fb) < 0) phi = -phi;
+    const double L5 = d.settings.mech.link[5].length;
+    const double pmax = std::max(phi.head<2>().norm(), L5 * std::abs(phi(2)));
+    double t = pmax > 0 ? amplitude * 1e-3 / pmax : 0;
+    mechanism::Data dd;
+    for (int tries = 0; tries < 8; ++tries, t *= 0.5) {
+      const mechanism::Pose q{xc * 1e-3 + t * phi(0), yc * 1e-3 + t * phi(1), t * phi(2)};
+      if (mechanism::inverse_kinematics(model, dd, q) == mechanism::Reason::Reachable) {
+        lp.deformed_pose = drawing(dd.joints);
+        break;
+      }
+    }
+    std::snprintf(buf, sizeof buf, "lumped mode %d: %.1f Hz (MAC %.3f)", i + 1,
+                  lu.frequencies_hz[i], fe.mac[i]);
+    lp.title = buf;
+    lp.deformed_label = "lumped mode (scaled)";
+    fig.panels.push_back(lp);
+  }
+  output::save_figure(fig, path);
+  written.push_back(path.string());
+}
+
 }  // namespace
 
 std::vector<std::string> write_map_figures(const std::string& dir, const FigureOptions& o) {
@@ -288,6 +393,7 @@ std::vector<std::string> write_map_figures(const std::string& dir, const FigureO
                 "(d) f₁ vs the lowest FE mode, without passive chain"},
                "(lumped − FE) / FE", "First-frequency error of the lumped model",
                p / "error_frequency.png", written);
+  if (o.modes && has(d, "fe_passive_f1_hz")) modes_figure(d, o, p / "modes.png", written);
   return written;
 }
 
