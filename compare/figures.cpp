@@ -154,6 +154,7 @@ void deflection_figure(const MapData& d, const FigureOptions& o, const std::stri
   if (!has(d, p + "dx_m") || !has(d, q + "dx_m")) return;
   auto f = figure(
       o, std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")", 2);
+  f.height = o.height * 3 / 4;
   const auto scale = magnitude_scale(o, o.deflection_range_um);
   f.panels.push_back(
       heat("(a) δx, with passive chain", field(d, p + "dx_m", 1e6), "δx", "µm", scale));
@@ -192,7 +193,7 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<st
   for (auto& f : fields) ptrs.push_back(&f);
   const auto [factor, unit] = error_unit(ptrs);
   auto fig = figure(o, title, 2);
-  if (cols.size() <= 2) fig.height = o.height * 5 / 8;
+  fig.height = cols.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
   if (o.error_range_percent && unit == "%") {
