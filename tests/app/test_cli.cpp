@@ -108,3 +108,94 @@ TEST(Cli, HelpDescribesCommandsWithUnits) {
   EXPECT_EQ(point.status, 0);
   EXPECT_NE(point.out.find("in mm"), std::string::npos) << point.out;
 }
+
+TEST(Cli, PointJsonHasTheDocumentedKeys) {
+  const auto dir = scratch();
+  const auto r = stiffmap("point 0 550 --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* key : {"\"pose\"",
+                          "\"x_m\"",
+                          "\"theta_rad\"",
+                          "\"reachable\": true",
+                          "\"q1_rad\"",
+                          "\"phi_rad\"",
+                          "\"cursor_length_m\"",
+                          "\"lumped\"",
+                          "\"passive\"",
+                          "\"no_passive\"",
+                          "\"deflection\"",
+                          "\"compliance\"",
+                          "\"stiffness\"",
+                          "\"frequencies_hz\"",
+                          "\"k7_Nm_per_rad\"",
+                          "\"fe\"",
+                          "\"matched_to_lumped\"",
+                          "\"mac\"",
+                          "\"dofs\"",
+                          "\"elements\"",
+                          "\"seconds\"",
+                          "\"assemble\"",
+                          "\"eigen\""})
+    EXPECT_NE(r.out.find(key), std::string::npos) << key;
+}
+
+TEST(Cli, UnreachablePoseExitsThreeWithItsReason) {
+  const auto dir = scratch();
+  const auto text = stiffmap("point 0 900", dir);
+  EXPECT_EQ(text.status, 3);
+  EXPECT_NE(text.out.find("outside the workspace"), std::string::npos) << text.out;
+  const auto json = stiffmap("point 0 900 --json", dir);
+  EXPECT_EQ(json.status, 3);
+  EXPECT_NE(json.out.find("\"reachable\": false"), std::string::npos) << json.out;
+  EXPECT_NE(json.out.find("\"reason\""), std::string::npos) << json.out;
+}
+
+// Every reachable row of map.csv against `stiffmap point` at the same pose, parsed from its JSON.
+TEST(Cli, MapRowsAgreeWithPoint) {
+  const auto dir = scratch();
+  const auto out = dir / "map";
+  const auto r = stiffmap("map --region -200:200,450:650 --grid 3x3 --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream csv(out / "map.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  auto split = [](const std::string& s) {
+    std::vector<std::string> cells;
+    std::stringstream in(s);
+    std::string c;
+    while (std::getline(in, c, ',')) cells.push_back(c);
+    return cells;
+  };
+  const auto cols = split(header);
+  auto col = [&](const std::string& name) {
+    for (std::size_t i = 0; i < cols.size(); ++i)
+      if (cols[i] == name) return i;
+    ADD_FAILURE() << "no column " << name;
+    return std::size_t{0};
+  };
+  // The value after "key": in the JSON text, searched from the object `scope` starts at.
+  auto json_number = [](const std::string& text, const std::string& scope, const std::string& key) {
+    const auto s = text.find(scope);
+    const auto k = text.find("\"" + key + "\"", s == std::string::npos ? 0 : s);
+    return std::stod(text.substr(text.find(':', k) + 1));
+  };
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    const auto cells = split(line + ",");
+    if (cells[col("reachable")] != "1") continue;
+    ++rows;
+    const auto p =
+        stiffmap("point " + cells[col("x_mm")] + " " + cells[col("y_mm")] + " --json", dir);
+    ASSERT_EQ(p.status, 0) << p.err;
+    const auto lumped = p.out.find("\"lumped\""), fe = p.out.find("\"fe\"");
+    ASSERT_NE(fe, std::string::npos);
+    const double ly = json_number(p.out.substr(lumped, fe - lumped), "\"passive\"", "y_m");
+    const double fy = json_number(p.out.substr(fe), "\"passive\"", "y_m");
+    const double lf =
+        std::stod(p.out.substr(p.out.find('[', p.out.find("\"frequencies_hz\"", lumped)) + 1));
+    EXPECT_NEAR(std::stod(cells[col("lumped_passive_dy_m")]), ly, 1e-12 * std::abs(ly));
+    EXPECT_NEAR(std::stod(cells[col("fe_passive_dy_m")]), fy, 1e-9 * std::abs(fy));
+    EXPECT_NEAR(std::stod(cells[col("lumped_passive_f1_hz")]), lf, 1e-12 * lf);
+  }
+  EXPECT_EQ(rows, 9);
+}
