@@ -38,6 +38,34 @@ struct RenderArgs {
   double error_range = 0;        // ± percent; 0 = from the data
 };
 
+struct ConvergeArgs {
+  std::string region = "-250:250,450:650";  // mm, XMIN:XMAX,YMIN:YMAX
+  std::string grid = "5x5";                 // NXxNY poses over the region
+  std::string elements = "1,2,4,8,16,32,64";
+  std::string out = "results/converge";
+  int threads = 1;  // 1 keeps the timings free of contention
+  int repeats = 3;
+};
+
+struct StudyArgs {
+  std::string param;
+  std::string values;  // "a,b,c"
+  std::string scale;   // "A:B:N", N log-spaced multipliers of the current value
+  std::string region = "-250:250,450:650";
+  double step_mm = 25;
+  std::string grid;  // NXxNY; overrides step_mm when given
+  std::string out = "results/study";
+  int threads = 0;  // 0 = all cores
+};
+
+// `stiffmap converge`: FE mesh convergence and cost against the lumped model.
+int run_converge(const compare::Config& config, const compare::Settings& settings,
+                 const ConvergeArgs& args);
+
+// `stiffmap study`: one configuration key swept, the map's error statistics per value.
+int run_study(const compare::Config& config, const compare::Settings& settings,
+              const StudyArgs& args);
+
 // `stiffmap render DIR`: redraw the figures of a map folder.
 int run_render(const RenderArgs& args);
 

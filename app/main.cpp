@@ -19,12 +19,6 @@ bool parse_finite(const std::string& text, double& out) {
   return res.ec == std::errc() && res.ptr == end && std::isfinite(out);
 }
 
-int not_built(const std::string& command, int issue) {
-  std::cerr << "stiffmap " << command << ": not built yet (issue " << issue
-            << " adds it); nothing was computed or written.\n";
-  return app::kExitFailure;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -77,10 +71,47 @@ int main(int argc, char** argv) {
   map_cmd->add_option("--threads", map.threads, "worker threads (0 = all cores)")
       ->capture_default_str();
   map_cmd->add_flag("--resume", map.resume, "continue an interrupted map in --out");
-  auto* converge_cmd =
-      cli.add_subcommand("converge", "FE mesh convergence and cost study (not built yet: issue 6)");
+  app::ConvergeArgs converge;
+  auto* converge_cmd = cli.add_subcommand(
+      "converge",
+      "FE mesh convergence and cost against the lumped model: convergence.csv, summary.json, "
+      "convergence.png, cost_accuracy.png");
+  converge_cmd->add_option("--region", converge.region, "rectangle, XMIN:XMAX,YMIN:YMAX in mm")
+      ->capture_default_str();
+  converge_cmd->add_option("--grid", converge.grid, "NXxNY poses over the region")
+      ->capture_default_str();
+  converge_cmd
+      ->add_option("--elements", converge.elements,
+                   "elements per link, increasing; the last is the reference")
+      ->capture_default_str();
+  converge_cmd->add_option("--out", converge.out, "output folder")->capture_default_str();
+  converge_cmd
+      ->add_option("--threads", converge.threads,
+                   "poses in parallel (0 = all cores; 1 keeps timings free of contention)")
+      ->capture_default_str();
+  converge_cmd
+      ->add_option("--repeats", converge.repeats,
+                   "least number of timed FE solves per pose and mesh (and >= 2 ms in all)")
+      ->capture_default_str();
+  app::StudyArgs study;
   auto* study_cmd = cli.add_subcommand(
-      "study", "sweep one configuration key and compare the models (not built yet: issue 6)");
+      "study",
+      "sweep one configuration key, map both models per value: study.csv, summary.json, "
+      "study.png");
+  study_cmd->add_option("--param", study.param, "configuration key swept, e.g. material.E_GPa")
+      ->required();
+  study_cmd->add_option("--values", study.values, "values of the key, e.g. 60,69,80");
+  study_cmd->add_option("--scale", study.scale,
+                        "A:B:N: N log-spaced multipliers of the key's current value, A to B");
+  study_cmd->add_option("--region", study.region, "rectangle mapped, XMIN:XMAX,YMIN:YMAX in mm")
+      ->capture_default_str();
+  study_cmd->add_option("--step", study.step_mm, "grid step in mm (both ends included)")
+      ->capture_default_str();
+  study_cmd->add_option("--grid", study.grid, "NXxNY grid points instead of --step");
+  study_cmd->add_option("--out", study.out, "output folder (one map subfolder per value)")
+      ->capture_default_str();
+  study_cmd->add_option("--threads", study.threads, "worker threads (0 = all cores)")
+      ->capture_default_str();
   app::RenderArgs render;
   auto* render_cmd = cli.add_subcommand(
       "render", "redraw the figures of a map folder from its map.csv and summary.json");
@@ -135,8 +166,8 @@ int main(int argc, char** argv) {
       return app::run_point(config, settings, point);
     }
     if (map_cmd->parsed()) return app::run_map(config, settings, map);
-    if (converge_cmd->parsed()) return not_built("converge", 6);
-    if (study_cmd->parsed()) return not_built("study", 6);
+    if (converge_cmd->parsed()) return app::run_converge(config, settings, converge);
+    if (study_cmd->parsed()) return app::run_study(config, settings, study);
     if (render_cmd->parsed()) return app::run_render(render);
   } catch (const std::exception& e) {
     std::cerr << "stiffmap: error: " << e.what() << "\n";

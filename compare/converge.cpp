@@ -1,0 +1,525 @@
+#include "compare/converge.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+#include "compare/evaluate.hpp"
+#include "compare/files.hpp"
+#include "compare/map.hpp"
+#include "compare/progress.hpp"
+#include "compare/table.hpp"
+#include "output/figure.hpp"
+
+namespace stiffmap::compare {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const VariantKind kVariants[] = {VariantKind::Passive, VariantKind::NoPassive};
+const char* const kStages[] = {"mesh", "assemble", "factor", "static", "eigen"};
+
+// Errors below this are round-off of the solves, not discretisation: orders are not read there.
+constexpr double kRoundOffFloor = 1e-10;
+
+double median(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
+nlohmann::json json_number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+// The FE frequency paired with lumped mode i; NaN when unpaired.
+double paired(const VariantResult& fe, int i) {
+  if (!fe.computed || i >= static_cast<int>(fe.matched_to_lumped.size())) return kNaN;
+  const int j = fe.matched_to_lumped[i];
+  return j >= 0 && j < static_cast<int>(fe.frequencies_hz.size()) ? fe.frequencies_hz[j] : kNaN;
+}
+
+// Compliance difference in the Frobenius norm, rotations scaled by L so that every entry is m/N.
+double compliance_rel(const VariantResult& a, const VariantResult& ref, VariantKind v, double L) {
+  if (!a.computed || !ref.computed) return kNaN;
+  const int n = pose_dofs(v);
+  Eigen::Vector3d d(1, 1, L);
+  const Eigen::MatrixXd D = d.head(n).asDiagonal();
+  const Eigen::MatrixXd ca = D * a.compliance.topLeftCorner(n, n) * D;
+  const Eigen::MatrixXd cr = D * ref.compliance.topLeftCorner(n, n) * D;
+  const double den = cr.norm();
+  return den > 0 ? (ca - cr).norm() / den : kNaN;
+}
+
+std::vector<std::string> columns() {
+  std::vector<std::string> c = {"x_mm", "y_mm", "reachable", "elements_per_link"};
+  for (auto v : kVariants) {
+    const std::string fe = std::string("fe_") + name(v) + "_";
+    const std::string lu = std::string("lumped_") + name(v) + "_";
+    const int nl = pose_dofs(v);
+    c.push_back(fe + "dofs");
+    for (int i = 1; i <= nl; ++i) c.push_back(fe + "f" + std::to_string(i) + "_hz");
+    c.push_back(fe + "lowest_hz");
+    for (int i = 1; i <= nl; ++i) c.push_back(fe + "f" + std::to_string(i) + "_rel");
+    c.push_back(fe + "compliance_rel");
+    for (int i = 1; i <= nl; ++i) c.push_back(lu + "f" + std::to_string(i) + "_hz");
+    for (int i = 1; i <= nl; ++i) c.push_back(lu + "f" + std::to_string(i) + "_rel");
+    c.push_back(lu + "compliance_rel");
+    c.push_back(fe + "us");
+    for (const char* s : kStages) c.push_back(fe + s + "_us");
+    c.push_back(fe + "repeats");
+    c.push_back(lu + "us");
+  }
+  return c;
+}
+
+struct Measured {
+  PoseResult pose;
+  // Medians over the repeats, s: [variant] total and stages.
+  double fe_seconds[2] = {kNaN, kNaN};
+  double stage_seconds[2][5] = {{kNaN, kNaN, kNaN, kNaN, kNaN}, {kNaN, kNaN, kNaN, kNaN, kNaN}};
+  int repeats = 0;
+};
+
+// Cold solves (no warm start from a previous pose), so that every repeat does the same work.
+Measured measure(Evaluator& ev, double x, double y, const ConvergeOptions& o) {
+  Measured m;
+  std::vector<double> total[2], stage[2][5];
+  const auto t0 = Clock::now();
+  do {
+    PoseResult p = ev.evaluate(x, y, false);
+    if (p.reason != mechanism::Reason::Reachable) {
+      m.pose = std::move(p);
+      return m;
+    }
+    for (int v = 0; v < 2; ++v) {
+      const auto& r = p.at(ModelKind::Fe, kVariants[v]);
+      if (!r.computed) continue;
+      total[v].push_back(r.seconds);
+      const double s[5] = {r.stages.mesh, r.stages.assemble, r.stages.factor, r.stages.statics,
+                           r.stages.eigen};
+      for (int k = 0; k < 5; ++k) stage[v][k].push_back(s[k]);
+    }
+    if (m.repeats == 0) m.pose = std::move(p);
+    ++m.repeats;
+  } while (m.repeats < o.min_repeats ||
+           std::chrono::duration<double>(Clock::now() - t0).count() < o.min_seconds);
+  for (int v = 0; v < 2; ++v) {
+    m.fe_seconds[v] = median(total[v]);
+    for (int k = 0; k < 5; ++k) m.stage_seconds[v][k] = median(stage[v][k]);
+  }
+  return m;
+}
+
+void cell(std::string& row, double v) {
+  row += ',';
+  row += format_double(v);
+}
+
+std::string row(const Measured& m, const Measured& ref, int elements, double L) {
+  const PoseResult& p = m.pose;
+  const bool reachable = p.reason == mechanism::Reason::Reachable;
+  std::string r = format_double(p.x_mm) + "," + format_double(p.y_mm) +
+                  (reachable ? ",1," : ",0,") + std::to_string(elements);
+  for (int vi = 0; vi < 2; ++vi) {
+    const VariantKind v = kVariants[vi];
+    const auto& fe = p.at(ModelKind::Fe, v);
+    const auto& fe_ref = ref.pose.at(ModelKind::Fe, v);
+    const auto& lu = p.at(ModelKind::Lumped, v);
+    const int nl = pose_dofs(v);
+    cell(r, fe.computed ? fe.dofs : kNaN);
+    for (int i = 0; i < nl; ++i) cell(r, paired(fe, i));
+    cell(r, fe.computed && !fe.frequencies_hz.empty() ? fe.frequencies_hz[0] : kNaN);
+    for (int i = 0; i < nl; ++i) cell(r, relative(paired(fe, i), paired(fe_ref, i)));
+    cell(r, compliance_rel(fe, fe_ref, v, L));
+    for (int i = 0; i < nl; ++i) cell(r, lu.computed ? lu.frequencies_hz[i] : kNaN);
+    for (int i = 0; i < nl; ++i)
+      cell(r, lu.computed ? relative(lu.frequencies_hz[i], paired(fe, i)) : kNaN);
+    cell(r, compliance_rel(lu, fe, v, L));
+    cell(r, m.fe_seconds[vi] * 1e6);
+    for (int k = 0; k < 5; ++k) cell(r, m.stage_seconds[vi][k] * 1e6);
+    cell(r, reachable ? m.repeats : kNaN);
+    cell(r, lu.computed ? lu.seconds * 1e6 : kNaN);
+  }
+  return r;
+}
+
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+// Smallest step steady_clock shows between two readings, ns.
+double clock_resolution_ns() {
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 1000; ++i) {
+    const auto a = Clock::now();
+    auto b = Clock::now();
+    while (b == a) b = Clock::now();
+    best = std::min(best, std::chrono::duration<double, std::nano>(b - a).count());
+  }
+  return best;
+}
+
+void check(const ConvergeOptions& o) {
+  if (o.elements.size() < 2)
+    throw std::invalid_argument(
+        "--elements: at least two meshes are needed (the last is the reference), e.g. "
+        "--elements 1,2,4,8");
+  for (std::size_t i = 0; i < o.elements.size(); ++i) {
+    if (o.elements[i] < 1)
+      throw std::invalid_argument("--elements: " + std::to_string(o.elements[i]) +
+                                  " is not a number of elements >= 1");
+    if (i && o.elements[i] <= o.elements[i - 1])
+      throw std::invalid_argument(
+          "--elements: the meshes must increase (the last, finest one is the reference), got " +
+          std::to_string(o.elements[i - 1]) + " before " + std::to_string(o.elements[i]));
+  }
+  if (o.grid.size() == 0) throw std::invalid_argument("--grid: no poses");
+}
+
+}  // namespace
+
+nlohmann::json summarize_convergence(const std::string& csv_text) {
+  const CsvTable t = parse_csv(csv_text);
+  const int ce = t.column("elements_per_link"), cx = t.column("x_mm"), cy = t.column("y_mm"),
+            creach = t.column("reachable");
+  if (ce < 0) throw std::runtime_error("convergence.csv: no elements_per_link column");
+  std::vector<int> order;
+  std::map<int, std::vector<std::size_t>> rows;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const int n = static_cast<int>(t.number(r, ce));
+    if (!rows.count(n)) order.push_back(n);
+    rows[n].push_back(r);
+  }
+  nlohmann::json meshes = nlohmann::json::array();
+  for (int n : order) {
+    nlohmann::json m;
+    m["elements_per_link"] = n;
+    std::size_t reachable = 0;
+    for (auto r : rows[n]) reachable += t.number(r, creach) == 1;
+    m["poses"] = rows[n].size();
+    m["reachable"] = reachable;
+    nlohmann::json errors = nlohmann::json::object(), timing = nlohmann::json::object(),
+                   size = nlohmann::json::object();
+    for (std::size_t c = 0; c < t.columns.size(); ++c) {
+      const std::string& col = t.columns[c];
+      std::vector<double> v;
+      std::vector<std::size_t> at;
+      for (auto r : rows[n]) {
+        const double x = t.number(r, static_cast<int>(c));
+        if (std::isfinite(x)) v.push_back(x), at.push_back(r);
+      }
+      if (ends_with(col, "_rel")) {
+        nlohmann::json e = {{"count", v.size()}};
+        if (!v.empty()) {
+          double sum = 0, sum2 = 0, mx = -1;
+          std::size_t arg = 0;
+          for (std::size_t k = 0; k < v.size(); ++k) {
+            sum += v[k];
+            sum2 += v[k] * v[k];
+            if (std::abs(v[k]) > mx) mx = std::abs(v[k]), arg = k;
+          }
+          e["max_abs"] = mx;
+          e["max_at_mm"] = {t.number(at[arg], cx), t.number(at[arg], cy)};
+          e["mean"] = sum / static_cast<double>(v.size());
+          e["rms"] = std::sqrt(sum2 / static_cast<double>(v.size()));
+        }
+        errors[col] = e;
+      } else if (ends_with(col, "_us")) {
+        timing[col + "_median"] = json_number(median(v));
+      } else if (ends_with(col, "_dofs") && !v.empty()) {
+        size[col] = {{"min", *std::min_element(v.begin(), v.end())},
+                     {"max", *std::max_element(v.begin(), v.end())}};
+      }
+    }
+    m["errors"] = errors;
+    m["timing_us"] = timing;
+    m["fe_size"] = size;
+    meshes.push_back(m);
+  }
+
+  // Observed order between consecutive meshes from the worst pose's error against the finest:
+  // p = log(E_a / E_b) / log(n_b / n_a). The headline is the finest resolved pair.
+  nlohmann::json orders = nlohmann::json::object();
+  if (meshes.size() >= 3) {
+    for (const auto& [col, unused] : meshes[0]["errors"].items()) {
+      if (col.rfind("fe_", 0) != 0 || ends_with(col, "compliance_rel")) continue;
+      nlohmann::json pairs = nlohmann::json::array();
+      nlohmann::json headline = nullptr;
+      // The second-finest mesh's error estimates the reference's own: errors within a decade
+      // of it say more about the reference than about the coarser mesh.
+      const auto& sf = meshes[meshes.size() - 2]["errors"][col];
+      const double floor =
+          std::max(kRoundOffFloor, sf.contains("max_abs") ? 10 * sf["max_abs"].get<double>() : 0.0);
+      for (std::size_t k = 0; k + 2 < meshes.size(); ++k) {
+        const auto& a = meshes[k]["errors"][col];
+        const auto& b = meshes[k + 1]["errors"][col];
+        if (!a.contains("max_abs") || !b.contains("max_abs")) continue;
+        const double ea = a["max_abs"], eb = b["max_abs"];
+        const double na = meshes[k]["elements_per_link"], nb = meshes[k + 1]["elements_per_link"];
+        const double p = std::log(ea / eb) / std::log(nb / na);
+        const bool above = ea > floor && eb > floor;
+        pairs.push_back(
+            {{"elements_per_link", {na, nb}}, {"order", json_number(p)}, {"resolved", above}});
+        if (above && std::isfinite(p)) headline = {{"elements_per_link", {na, nb}}, {"order", p}};
+      }
+      orders[col] = {
+          {"pairs", pairs}, {"finest_resolved_pair", headline}, {"resolved_above", floor}};
+    }
+  }
+
+  nlohmann::json s;
+  s["meshes"] = meshes;
+  s["observed_order"] = orders;
+  s["observed_order_note"] =
+      "order between consecutive meshes from the worst pose's error against the finest mesh; a "
+      "pair is resolved when both errors exceed max(1e-10, 10 x the second-finest mesh's "
+      "error); consistent-mass cubic elements should give 4";
+  if (!meshes.empty()) {
+    const auto& ref = meshes.back();
+    nlohmann::json l = nlohmann::json::object();
+    for (const auto& [col, e] : ref["errors"].items())
+      if (col.rfind("lumped_", 0) == 0) l[col] = e;
+    s["lumped_vs_finest"] = l;
+    s["reference_elements_per_link"] = ref["elements_per_link"];
+  }
+  return s;
+}
+
+std::vector<std::string> write_convergence_figures(const std::string& dir,
+                                                   const nlohmann::json& s) {
+  using output::Axis;
+  using output::LineChartPanel;
+  using output::LineSeries;
+  const auto& meshes = s.at("meshes");
+  if (meshes.size() < 2) return {};
+  auto max_abs = [](const nlohmann::json& m, const std::string& col) {
+    const auto& e = m["errors"];
+    return e.contains(col) && e[col].contains("max_abs") ? e[col]["max_abs"].get<double>() : kNaN;
+  };
+  auto timing = [](const nlohmann::json& m, const std::string& col) {
+    const auto& t = m["timing_us"];
+    return t.contains(col) && t[col].is_number() ? t[col].get<double>() : kNaN;
+  };
+  const int ref = s.at("reference_elements_per_link");
+  const output::Rgb colors[4] = {{0, 114, 178}, {213, 94, 0}, {0, 158, 115}, {204, 121, 167}};
+  const output::Marker markers[2] = {output::Marker::circle, output::Marker::square};
+  std::vector<std::string> files;
+
+  auto mesh_list = [&] {
+    std::string t;
+    for (std::size_t k = 0; k + 1 < meshes.size(); ++k)
+      t += (k ? ", " : "") + std::to_string(meshes[k]["elements_per_link"].get<int>());
+    return t;
+  };
+  auto series = [&](const std::string& label, const std::string& col, int color, int vi) {
+    LineSeries l;
+    l.label = label;
+    l.color = colors[color];
+    l.marker = markers[vi];
+    l.dashed = vi == 1;
+    for (const auto& m : meshes) {
+      l.x.push_back(m["elements_per_link"].get<double>());
+      l.y.push_back(max_abs(m, col));
+    }
+    return l;
+  };
+  const char* vshort[2] = {"passive chain", "no passive chain"};
+  {
+    LineChartPanel fe, lu, co;
+    const Axis x{"elements per link", true, {}, {}};
+    fe.title = "(a) FE frequencies against " + std::to_string(ref) + " elements per link";
+    fe.x = x;
+    fe.y = Axis{"max over poses of |relative error|", true, {}, {}};
+    lu.title = "(b) lumped frequencies against each FE mesh";
+    lu.x = x;
+    lu.y = Axis{"max over poses of |relative difference|", true, 1e-4, 1.0};
+    co.title = "(c) compliance: round-off only";
+    co.x = x;
+    co.y = Axis{"max over poses of |relative difference|", true, {}, {}};
+    for (int vi = 0; vi < 2; ++vi) {
+      const std::string v = name(kVariants[vi]);
+      for (int i = 1; i <= 2; ++i) {
+        const std::string f = "f" + std::to_string(i);
+        const std::string label = f + ", " + vshort[vi];
+        fe.series.push_back(series(label, "fe_" + v + "_" + f + "_rel", vi * 2 + i - 1, vi));
+        lu.series.push_back(series(label, "lumped_" + v + "_" + f + "_rel", vi * 2 + i - 1, vi));
+      }
+      co.series.push_back(series(std::string("FE vs finest, ") + vshort[vi],
+                                 "fe_" + v + "_compliance_rel", vi * 2, vi));
+      co.series.push_back(series(std::string("lumped vs mesh, ") + vshort[vi],
+                                 "lumped_" + v + "_compliance_rel", vi * 2 + 1, vi));
+    }
+    output::Figure f;
+    f.width = 2400;
+    f.height = 850;
+    f.columns = 3;
+    f.title = "Mesh convergence over " + std::to_string(s.value("poses", 0)) +
+              " poses (frequencies: the FE modes paired with lumped f1, f2)";
+    f.panels = {fe, lu, co};
+    const auto p = fs::path(dir) / "convergence.png";
+    output::save_figure(f, p);
+    files.push_back(p.string());
+  }
+  {
+    LineChartPanel panel;
+    panel.title = "reference: FE with " + std::to_string(ref) + " elements per link";
+    panel.x = Axis{"time per pose and variant (µs, median)", true, {}, {}};
+    panel.y = Axis{"max over poses of |relative error of f1|", true, {}, 1.0};
+    for (int vi = 0; vi < 2; ++vi) {
+      const std::string v = name(kVariants[vi]);
+      LineSeries fe, lu;
+      fe.label = "FE with " + mesh_list() + " elements per link, " + vshort[vi];
+      fe.color = colors[vi * 2];
+      fe.marker = markers[vi];
+      fe.dashed = vi == 1;
+      for (std::size_t k = 0; k + 1 < meshes.size(); ++k) {
+        fe.x.push_back(timing(meshes[k], "fe_" + v + "_us_median"));
+        fe.y.push_back(max_abs(meshes[k], "fe_" + v + "_f1_rel"));
+      }
+      lu.label = std::string("lumped, ") + vshort[vi];
+      lu.color = colors[vi * 2 + 1];
+      lu.marker = output::Marker::diamond;
+      const auto& last = meshes.back();
+      lu.x.push_back(timing(last, "lumped_" + v + "_us_median"));
+      lu.y.push_back(max_abs(last, "lumped_" + v + "_f1_rel"));
+      panel.series.push_back(fe);
+      panel.series.push_back(lu);
+    }
+    output::Figure f;
+    f.width = 1600;
+    f.height = 1100;
+    f.title = "Accuracy of f1 against cost";
+    f.font_scale = 0.85;
+    f.panels = {panel};
+    const auto p = fs::path(dir) / "cost_accuracy.png";
+    output::save_figure(f, p);
+    files.push_back(p.string());
+  }
+  return files;
+}
+
+ConvergeOutcome run_converge(const Config& config, const Settings& settings,
+                             const ConvergeOptions& o) {
+  check(o);
+  const auto t_start = Clock::now();
+  const std::size_t np = o.grid.size(), nm = o.elements.size();
+  const double L = settings.mech.link[5].length;
+  const int threads = o.threads > 0 ? o.threads : omp_get_num_procs();
+  std::vector<std::string> text(np);
+  std::vector<char> done(np, 0);
+  std::string failure;
+
+  Progress progress(np * nm, "stiffmap converge", o.progress ? stderr : nullptr);
+  InterruptGuard guard;
+  std::atomic<std::size_t> poses_done{0};
+  std::atomic<bool> stopped{false};
+  auto stop_now = [&] {
+    if (o.stop && !stopped && o.stop(poses_done.load())) stopped = true;
+    return stopped || InterruptGuard::requested();
+  };
+
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<Evaluator> ev;
+    try {
+      for (int n : o.elements) {
+        Settings s = settings;
+        s.fe.elements_per_link = n;
+        s.fe.element_length = 0;  // the mesh is set by elements per link alone here
+        ev.emplace_back(s, Selection{});
+      }
+    } catch (const std::exception& e) {
+#pragma omp critical(converge_failure)
+      failure = e.what();
+      ev.clear();
+    }
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t k = 0; k < np; ++k) {
+      if (ev.empty() || stop_now()) continue;
+      std::vector<Measured> m;
+      m.reserve(nm);
+      bool whole = true;
+      for (std::size_t j = 0; j < nm; ++j) {
+        if (stop_now()) {
+          whole = false;
+          break;
+        }
+        m.push_back(measure(ev[j], o.grid.x(k), o.grid.y(k), o));
+        progress.add();
+      }
+      if (!whole) continue;
+      std::string t;
+      for (std::size_t j = 0; j < nm; ++j) t += row(m[j], m.back(), o.elements[j], L) + "\n";
+      text[k] = std::move(t);
+      done[k] = 1;
+      ++poses_done;
+    }
+  }
+  progress.finish();
+  if (!failure.empty()) throw std::runtime_error(failure);
+
+  std::string csv = csv_header(columns()) + "\n";
+  ConvergeOutcome out;
+  out.poses = np;
+  for (std::size_t k = 0; k < np; ++k)
+    if (done[k]) {
+      csv += text[k];
+      ++out.poses_done;
+    }
+  out.complete = out.poses_done == np;
+  out.interrupted = stopped || InterruptGuard::requested();
+  out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+
+  nlohmann::json s = summarize_convergence(csv);
+  s["complete"] = out.complete;
+  s["poses"] = out.poses_done;
+  s["grid"] = {{"spec", o.grid_spec},
+               {"nx", o.grid.x_mm.size()},
+               {"ny", o.grid.y_mm.size()},
+               {"x_mm", o.grid.x_mm},
+               {"y_mm", o.grid.y_mm}};
+  s["elements_per_link"] = o.elements;
+  s["configuration_toml"] = config.to_toml();
+  s["environment"] = environment(threads);
+  s["timing"] = {{"clock", "std::chrono::steady_clock"},
+                 {"clock_resolution_ns", clock_resolution_ns()},
+                 {"fe", "median over repeats of one cold solve (no warm start), at least " +
+                            std::to_string(o.min_repeats) + " repeats and " +
+                            format_double(o.min_seconds * 1e3) + " ms per pose and mesh"},
+                 {"lumped", "mean of back-to-back repeats totalling >= 20 µs"},
+                 {"threads", threads}};
+  s["run"] = {{"seconds", out.seconds}, {"poses_done", out.poses_done}, {"poses", np}};
+  s["units"] = {
+      {"fe_*_f*_rel",
+       "(FE at this mesh - FE at the finest mesh) / |FE at the finest mesh|, of "
+       "the FE mode paired with lumped mode i"},
+      {"fe_*_compliance_rel",
+       "|C - C_finest|_F / |C_finest|_F, rotations scaled by L5 so that every entry is m/N"},
+      {"lumped_*_rel", "(lumped - FE at this mesh) / |FE at this mesh|"},
+      {"timing_us", "microseconds per pose and variant"}};
+
+  const fs::path dir(o.out_dir);
+  fs::create_directories(dir);
+  write_file_atomically((dir / "convergence.csv").string(), csv);
+  out.files.push_back((dir / "convergence.csv").string());
+  write_file_atomically((dir / "summary.json").string(), s.dump(2) + "\n");
+  out.files.push_back((dir / "summary.json").string());
+  if (out.complete && o.figures)
+    for (auto& f : write_convergence_figures(dir.string(), s)) out.files.push_back(f);
+  out.summary = std::move(s);
+  return out;
+}
+
+}  // namespace stiffmap::compare

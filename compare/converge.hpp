@@ -1,0 +1,51 @@
+#pragma once
+// `stiffmap converge`: the FE model at several meshes over a small grid of poses: each mesh's
+// error against the finest, the lumped model's distance to each mesh, and the cost per pose.
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "compare/config.hpp"
+#include "compare/grid.hpp"
+
+namespace stiffmap::compare {
+
+struct ConvergeOptions {
+  Grid grid;
+  std::string grid_spec;  // as the user gave it, for the summary
+  std::vector<int> elements{1,  2,  4, 8,
+                            16, 32, 64};  // per link, increasing; the last is the reference
+  int threads = 1;  // poses in parallel; 1 keeps the timings free of contention
+  std::string out_dir = "results/converge";
+  bool progress = true;
+  bool figures = true;
+  // An FE solve is repeated until both are reached; the median of the repeats is reported.
+  int min_repeats = 3;
+  double min_seconds = 2e-3;
+  // Asked between poses, besides SIGINT/SIGTERM: true stops the run as an interrupt would.
+  std::function<bool(std::size_t poses_done)> stop;
+};
+
+struct ConvergeOutcome {
+  bool complete = false;
+  bool interrupted = false;
+  std::size_t poses = 0;       // in the grid
+  std::size_t poses_done = 0;  // whole poses (every mesh) in convergence.csv
+  double seconds = 0;
+  nlohmann::json summary;
+  std::vector<std::string> files;  // written
+};
+
+// Throws std::invalid_argument for bad options (elements not increasing, < 1, fewer than 2).
+ConvergeOutcome run_converge(const Config& config, const Settings& settings,
+                             const ConvergeOptions& options);
+
+// Statistics of convergence.csv per mesh, and the observed orders, as summary.json reports them.
+nlohmann::json summarize_convergence(const std::string& csv);
+
+// convergence.png and cost_accuracy.png from a summary; returns the files written.
+std::vector<std::string> write_convergence_figures(const std::string& dir,
+                                                   const nlohmann::json& summary);
+
+}  // namespace stiffmap::compare
