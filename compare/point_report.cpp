@@ -193,12 +193,13 @@ std::string point_text(const Settings& settings, const PoseResult& p) {
         append(s, " %d: %.2f (%.2f)", static_cast<int>(j + 1), b.frequencies_hz[j],
                j < b.platform_share.size() ? b.platform_share[j] : 0.0);
       append(s,
-             "\n  FE mesh: %d elements, %d unknowns; time mesh %.1f µs, assemble %.1f µs, "
-             "factor %.1f µs, static %.1f µs, eigen %.1f µs (total %.1f µs)\n",
+             "\n  FE mesh: %d elements, %d unknowns\n  FE time, cold (a map reuses the mesh and "
+             "is faster): mesh %.1f µs, assemble %.1f µs, factor %.1f µs, static %.1f µs, "
+             "eigen %.1f µs, total %.1f µs\n",
              b.elements, b.dofs, b.stages.mesh * 1e6, b.stages.assemble * 1e6,
              b.stages.factor * 1e6, b.stages.statics * 1e6, b.stages.eigen * 1e6, b.seconds * 1e6);
     }
-    if (a.computed) append(s, "  lumped time %.2f µs\n", a.seconds * 1e6);
+    if (a.computed) append(s, "  lumped time %.2f µs (cold)\n", a.seconds * 1e6);
     for (const auto* r : {&a, &b})
       if (!r->error.empty())
         append(s, "  %s failed: %s\n", r == &a ? "lumped" : "FE", r->error.c_str());
