@@ -90,7 +90,12 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
       if (std::isnan(b)) {
         EXPECT_TRUE(std::isnan(a)) << expected.columns[c];
       } else {
-        EXPECT_NEAR(a, b, 1e-9 * std::abs(b)) << expected.columns[c] << " at " << x << ", " << y;
+        // The map warm-starts its eigen solves along a grid line, this evaluation starts cold:
+        // both converge to the solver's tolerance. Mode shares and MACs are fractions of 1.
+        const bool fraction = expected.columns[c].find("share") != std::string::npos ||
+                              expected.columns[c].find("mac") != std::string::npos;
+        EXPECT_NEAR(a, b, fraction ? 1e-6 : 1e-9 * std::abs(b))
+            << expected.columns[c] << " at " << x << ", " << y;
       }
     }
     EXPECT_NEAR(r.map.number(k, dy), p.at(ModelKind::Lumped, VariantKind::Passive).deflection(1),
