@@ -52,7 +52,7 @@ struct StudyArgs {
   std::string values;  // "a,b,c"
   std::string scale;   // "A:B:N", N log-spaced multipliers of the current value
   std::string region = "-250:250,450:650";
-  double step_mm = 25;
+  double step_mm = 10;
   std::string grid;  // NXxNY; overrides step_mm when given
   std::string out = "results/study";
   int threads = 0;  // 0 = all cores

@@ -1,13 +1,16 @@
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 
 #include "compare/converge.hpp"
 #include "compare/evaluate.hpp"
 #include "compare/files.hpp"
+#include "compare/study.hpp"
 #include "compare/table.hpp"
 
 namespace fs = std::filesystem;
@@ -180,4 +183,156 @@ TEST(Converge, WritesBothFigures) {
     EXPECT_EQ(read_file((dir / f).string()).substr(1, 3), "PNG");
   }
   EXPECT_EQ(out.files.size(), 4u);
+}
+
+namespace {
+
+StudyOptions small_study(const fs::path& dir, const std::string& key,
+                         const std::vector<StudyValue>& values) {
+  StudyOptions o;
+  o.key = key;
+  o.values = values;
+  o.grid = make_grid("-250:250,450:650", 0, "3x2");
+  o.grid_spec = "test";
+  o.threads = 1;
+  o.out_dir = dir.string();
+  o.progress = false;
+  o.figures = false;
+  return o;
+}
+
+// Runs a shell command; returns its exit status and what it printed on stderr.
+std::pair<int, std::string> shell(const std::string& args, const fs::path& err) {
+  const std::string cmd = std::string(STIFFMAP_BINARY) + " " + args + " 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(err.string())};
+}
+
+}  // namespace
+
+TEST(Study, StifferMaterialRaisesEveryFrequencyBySqrtOfTheRatio) {
+  const auto dir = scratch("stiffer");
+  const Config config = Config::defaults();
+  const auto values = study_values(config, "material.E_GPa", "69,276", "");
+  ASSERT_EQ(values.size(), 2u);
+  const auto out = run_study(config, small_study(dir, "material.E_GPa", values));
+  ASSERT_TRUE(out.complete);
+  const CsvTable a = parse_csv(read_file((dir / "value_01" / "map.csv").string()));
+  const CsvTable b = parse_csv(read_file((dir / "value_02" / "map.csv").string()));
+  ASSERT_EQ(a.rows.size(), 6u);
+  ASSERT_EQ(b.rows.size(), 6u);
+  int checked = 0;
+  for (std::size_t r = 0; r < a.rows.size(); ++r) {
+    for (const char* col : {"lumped_passive_f1_hz", "lumped_no_passive_f2_hz", "fe_passive_f1_hz",
+                            "fe_passive_f4_hz", "fe_no_passive_f1_hz"}) {
+      const double fa = a.number(r, a.column(col)), fb = b.number(r, b.column(col));
+      ASSERT_TRUE(std::isfinite(fa) && std::isfinite(fb)) << col;
+      EXPECT_NEAR(fb / fa, 2.0, 1e-9) << col;  // sqrt(276 / 69)
+      ++checked;
+    }
+    const int c = a.column("lumped_passive_dy_m");
+    EXPECT_NEAR(b.number(r, c) / a.number(r, c), 0.25, 1e-12);
+  }
+  EXPECT_EQ(checked, 30);
+  // Relative errors do not depend on E: both models scale alike.
+  const auto& rows = out.summary["results"];
+  EXPECT_NEAR(rows[0]["err_passive_f1_max_abs_rel"].get<double>(),
+              rows[1]["err_passive_f1_max_abs_rel"].get<double>(), 1e-9);
+  EXPECT_NEAR(rows[1]["fe_passive_f1_median_hz"].get<double>() /
+                  rows[0]["fe_passive_f1_median_hz"].get<double>(),
+              2.0, 1e-9);
+}
+
+TEST(Study, CsvRowsAreTheValuesAndRestateEachMapSummary) {
+  const auto dir = scratch("rows");
+  const Config config = Config::defaults();
+  const auto values = study_values(config, "links.l2.I_mm4", "", "0.01:1:3");
+  ASSERT_EQ(values.size(), 3u);
+  const double base = config.number("links.l2.I_mm4");
+  EXPECT_NEAR(values[0].number, 0.01 * base, 1e-5 * base);
+  EXPECT_NEAR(values[1].number, 0.1 * base, 1e-5 * base);
+  EXPECT_EQ(values[2].number, base);
+  EXPECT_EQ(values[2].multiplier, 1.0);
+  auto o = small_study(dir, "links.l2.I_mm4", values);
+  o.scaled = true;
+  run_study(config, o);
+  const CsvTable t = parse_csv(read_file((dir / "study.csv").string()));
+  ASSERT_EQ(t.rows.size(), 3u);
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    EXPECT_EQ(t.rows[r][t.column("value")], values[r].text);
+    const auto folder = dir / t.rows[r][t.column("folder")];
+    const auto map = nlohmann::json::parse(read_file((folder / "summary.json").string()));
+    // The map ran with the swept value.
+    Config c;
+    c.load_string(map["configuration_toml"].get<std::string>());
+    EXPECT_EQ(c.number("links.l2.I_mm4"), values[r].number);
+    for (const char* q : {"f1", "f2", "deflection"}) {
+      const std::string col = std::string("err_passive_") + q + "_rel";
+      EXPECT_EQ(t.number(r, t.column(std::string("err_passive_") + q + "_max_abs_rel")),
+                map["errors"][col]["max_abs"].get<double>())
+          << col;
+    }
+    EXPECT_EQ(t.number(r, t.column("fe_passive_us_median")),
+              map["timing_us"]["fe_passive_us_median"].get<double>());
+  }
+  // Slender enough links 2 and 4 bend below the first global mode.
+  EXPECT_LT(t.number(0, t.column("fe_passive_min_local_over_f1_ratio")), 1.0);
+  EXPECT_GT(t.number(0, t.column("fe_passive_local_first_frac")), 0.0);
+  EXPECT_GT(t.number(2, t.column("fe_passive_min_local_over_f1_ratio")), 1.0);
+  EXPECT_EQ(t.number(2, t.column("fe_passive_local_first_frac")), 0.0);
+}
+
+TEST(Study, UnknownKeyNamesTheNearestValidOne) {
+  const Config config = Config::defaults();
+  try {
+    study_values(config, "material.E_Gpa", "60,70", "");
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("material.E_Gpa"), std::string::npos) << m;
+    EXPECT_NE(m.find("did you mean \"material.E_GPa\""), std::string::npos) << m;
+  }
+}
+
+TEST(Study, StoppedRunKeepsTheFinishedValuesMarkedIncomplete) {
+  const auto dir = scratch("stop");
+  const Config config = Config::defaults();
+  auto o = small_study(dir, "material.E_GPa", study_values(config, "material.E_GPa", "60,70", ""));
+  o.stop = [](std::size_t values_done) { return values_done >= 1; };
+  const auto out = run_study(config, o);
+  EXPECT_FALSE(out.complete);
+  EXPECT_EQ(out.values_done, 1u);
+  EXPECT_EQ(parse_csv(read_file((dir / "study.csv").string())).rows.size(), 1u);
+  EXPECT_FALSE(
+      nlohmann::json::parse(read_file((dir / "summary.json").string()))["complete"].get<bool>());
+}
+
+TEST(Study, BadValuesOrScaleExitTwoWithAMessageAndWriteNothing) {
+  const auto dir = scratch("cli");
+  const auto err = scratch("cli_err");
+  fs::create_directories(err);
+  const std::string out = " --out " + (dir / "out").string();
+  const std::pair<const char*, const char*> cases[] = {
+      {"--param material.E_GPa --values 60,,70", "--values"},
+      {"--param material.E_GPa --values 60,abc", "material.E_GPa"},
+      {"--param material.E_GPa --values -5", "material.E_GPa"},
+      {"--param material.E_GPa --scale 0.1:10", "--scale"},
+      {"--param material.E_GPa --scale 0:10:3", "--scale"},
+      {"--param material.E_GPa --scale 0.1:10:2.5", "--scale"},
+      {"--param material.E_GPa --scale 0.1:10:3 --values 60", "exactly one"},
+      {"--param material.E_GPa", "exactly one"},
+      {"--param fe.mass --scale 0.1:10:3", "--values"},
+      {"--param material.E_Gpa --values 60", "material.E_GPa"},
+      {"--param material.E_GPa --values 60 --grid 0x3", "--grid"},
+  };
+  for (const auto& [args, expect] : cases) {
+    const auto [status, text] = shell(std::string("study ") + args + out, err / "stderr.txt");
+    EXPECT_EQ(status, 2) << args << ": " << text;
+    EXPECT_NE(text.find(expect), std::string::npos) << args << ": " << text;
+    EXPECT_FALSE(fs::exists(dir / "out")) << args;
+  }
+  const auto [status, text] = shell("converge --elements 1,x,4" + out, err / "stderr.txt");
+  EXPECT_EQ(status, 2) << text;
+  EXPECT_NE(text.find("--elements"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(dir / "out"));
 }

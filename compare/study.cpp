@@ -1,0 +1,460 @@
+#include "compare/study.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "compare/files.hpp"
+#include "compare/map.hpp"
+#include "compare/progress.hpp"
+#include "compare/table.hpp"
+#include "output/figure.hpp"
+
+namespace stiffmap::compare {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const char* const kVariants[] = {"passive", "no_passive"};
+
+bool parse_double(const std::string& text, double& out) {
+  const char* end = text.data() + text.size();
+  const auto res = std::from_chars(text.data(), end, out);
+  return !text.empty() && res.ec == std::errc() && res.ptr == end && std::isfinite(out);
+}
+
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::size_t a = 0;
+  while (a <= text.size()) {
+    const std::size_t b = std::min(text.find(sep, a), text.size());
+    out.push_back(text.substr(a, b - a));
+    a = b + 1;
+  }
+  return out;
+}
+
+nlohmann::json json_number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+double median(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
+// The metrics, in study.csv's column order; the names carry the units.
+std::vector<std::string> metric_columns() {
+  std::vector<std::string> c = {"poses", "reachable"};
+  for (const char* v : kVariants) {
+    const std::string e = std::string("err_") + v + "_";
+    for (const char* q : {"f1", "f2", "deflection"})
+      for (const char* s : {"max_abs", "mean_abs", "rms"}) c.push_back(e + q + "_" + s + "_rel");
+    const std::string fe = std::string("fe_") + v + "_";
+    c.push_back(fe + "local_first_frac");
+    c.push_back(fe + "f1_unpaired_poses");
+    c.push_back(fe + "min_local_over_f1_ratio");
+    c.push_back(fe + "local_ratio_poses");
+    c.push_back(fe + "f1_median_hz");
+    c.push_back(std::string("lumped_") + v + "_f1_median_hz");
+    c.push_back(fe + "us_median");
+    c.push_back(std::string("lumped_") + v + "_us_median");
+  }
+  return c;
+}
+
+void check_scale_key(const Config& config, const std::string& key, double& base, bool& integer) {
+  const Value& v = config.get(key);
+  if (std::holds_alternative<std::string>(v))
+    throw std::invalid_argument("--scale: " + key + " = \"" + std::get<std::string>(v) +
+                                "\" is not a number; sweep it with --values instead");
+  integer = std::holds_alternative<std::int64_t>(v);
+  base = config.number(key);
+  if (base == 0)
+    throw std::invalid_argument("--scale: " + key +
+                                " is 0 here and every multiple of 0 is 0; give the values with "
+                                "--values instead, e.g. --values 1,2,5");
+}
+
+// Config::set names its error after --set; here the value came from another option.
+void set_as(Config& c, const std::string& key, const std::string& text, const std::string& option) {
+  try {
+    c.set(key, text);
+  } catch (const ConfigError& e) {
+    std::string m = e.what();
+    const std::string prefix = "--set " + key + "=" + text + ": ";
+    if (m.rfind(prefix, 0) == 0) m = m.substr(prefix.size());
+    throw ConfigError(option + ": " + m);
+  }
+}
+
+}  // namespace
+
+std::vector<StudyValue> study_values(const Config& config, const std::string& key,
+                                     const std::string& values, const std::string& scale) {
+  if (values.empty() == scale.empty())
+    throw std::invalid_argument(
+        "--param " + key +
+        ": give exactly one of --values a,b,c or --scale A:B:N (N log-spaced multipliers of the "
+        "current value from A to B), e.g. --scale 0.1:10:9");
+  {
+    // An unknown key: let Config name the nearest valid one.
+    const auto& k = Config::keys();
+    if (std::find(k.begin(), k.end(), key) == k.end()) {
+      Config probe = config;
+      set_as(probe, key, "0", "--param " + key);
+    }
+  }
+  std::vector<StudyValue> out;
+  if (!values.empty()) {
+    for (const std::string& item : split(values, ',')) {
+      if (item.empty())
+        throw std::invalid_argument("--values " + values +
+                                    ": an empty value; give a comma-separated list without "
+                                    "spaces or empty items, e.g. --values 60,69,80");
+      StudyValue v;
+      v.text = item;
+      if (!parse_double(item, v.number)) v.number = kNaN;
+      v.multiplier = kNaN;
+      out.push_back(v);
+    }
+  } else {
+    const auto parts = split(scale, ':');
+    double a = 0, b = 0, n = 0;
+    if (parts.size() != 3 || !parse_double(parts[0], a) || !parse_double(parts[1], b) ||
+        !parse_double(parts[2], n) || !(a > 0) || !(b > 0) || n != std::floor(n) || n < 2 ||
+        n > 1000)
+      throw std::invalid_argument(
+          "--scale " + scale +
+          ": expected A:B:N with multipliers A, B > 0 and a whole count 2 <= N <= 1000, e.g. "
+          "--scale 0.1:10:9");
+    double base = 0;
+    bool integer = false;
+    check_scale_key(config, key, base, integer);
+    const int count = static_cast<int>(n);
+    for (int k = 0; k < count; ++k) {
+      const double m = a * std::pow(b / a, static_cast<double>(k) / (count - 1));
+      StudyValue v;
+      // Six significant digits: the value shown is the value run, and reads back the same.
+      char buf[32];
+      if (integer)
+        std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(std::llround(base * m)));
+      else
+        std::snprintf(buf, sizeof buf, "%.6g", base * m);
+      v.text = buf;
+      parse_double(v.text, v.number);
+      v.multiplier = v.number / base;
+      if (!out.empty() && out.back().text == v.text) continue;  // integer keys: rounded twins
+      out.push_back(v);
+    }
+  }
+  const std::string option = values.empty() ? "--scale " + scale : "--values " + values;
+  for (const auto& v : out) {
+    Config c = config;
+    set_as(c, key, v.text, option);
+    try {
+      (void)settings(c);
+    } catch (const ConfigError& e) {
+      throw ConfigError(option + ": with " + key + " = " + v.text + ": " + e.what());
+    }
+  }
+  return out;
+}
+
+nlohmann::json study_metrics(const std::string& map_csv, const nlohmann::json& map_summary,
+                             int fe_modes) {
+  const CsvTable t = parse_csv(map_csv);
+  nlohmann::json m;
+  const int creach = t.column("reachable");
+  std::size_t reachable = 0;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) reachable += t.number(r, creach) == 1;
+  m["poses"] = t.rows.size();
+  m["reachable"] = reachable;
+  for (const char* v : kVariants) {
+    const std::string p = v;
+    for (const char* q : {"f1", "f2", "deflection"}) {
+      const int c = t.column("err_" + p + "_" + q + "_rel");
+      double mx = kNaN, sum = 0, sum2 = 0;
+      std::size_t n = 0;
+      for (std::size_t r = 0; c >= 0 && r < t.rows.size(); ++r) {
+        const double e = std::abs(t.number(r, c));
+        if (!std::isfinite(e)) continue;
+        mx = n ? std::max(mx, e) : e;
+        sum += e;
+        sum2 += e * e;
+        ++n;
+      }
+      const std::string e = "err_" + p + "_" + q + "_";
+      m[e + "max_abs_rel"] = json_number(mx);
+      m[e + "mean_abs_rel"] = json_number(n ? sum / n : kNaN);
+      m[e + "rms_rel"] = json_number(n ? std::sqrt(sum2 / n) : kNaN);
+    }
+    // Local modes: FE modes paired with no lumped mode.
+    const int lumped_modes = p == "passive" ? 3 : 2;
+    std::size_t paired_poses = 0, local_first = 0, unpaired = 0, ratio_poses = 0;
+    double min_ratio = kNaN;
+    std::vector<double> fe_f1, lu_f1;
+    for (std::size_t r = 0; r < t.rows.size(); ++r) {
+      const double m1 = t.number(r, t.column("fe_" + p + "_match1"));
+      if (!std::isfinite(m1)) continue;  // unreachable or FE failed
+      lu_f1.push_back(t.number(r, t.column("lumped_" + p + "_f1_hz")));
+      if (m1 < 1) {
+        ++unpaired;
+        continue;
+      }
+      ++paired_poses;
+      if (m1 > 1) ++local_first;
+      const double f1 = t.number(r, t.column("fe_" + p + "_f" + format_double(m1) + "_hz"));
+      fe_f1.push_back(f1);
+      std::set<int> matched;
+      for (int i = 1; i <= lumped_modes; ++i) {
+        const double mi = t.number(r, t.column("fe_" + p + "_match" + std::to_string(i)));
+        if (mi >= 1) matched.insert(static_cast<int>(mi));
+      }
+      for (int j = 1; j <= fe_modes; ++j) {
+        if (matched.count(j)) continue;
+        const double fj = t.number(r, t.column("fe_" + p + "_f" + std::to_string(j) + "_hz"));
+        if (!std::isfinite(fj)) break;
+        const double ratio = fj / f1;
+        min_ratio = ratio_poses ? std::min(min_ratio, ratio) : ratio;
+        ++ratio_poses;
+        break;  // modes ascend: the first unpaired one is the lowest
+      }
+    }
+    const std::string fe = "fe_" + p + "_";
+    m[fe + "local_first_frac"] =
+        json_number(paired_poses ? static_cast<double>(local_first) / paired_poses : kNaN);
+    m[fe + "f1_unpaired_poses"] = unpaired;
+    m[fe + "min_local_over_f1_ratio"] = json_number(min_ratio);
+    m[fe + "local_ratio_poses"] = ratio_poses;
+    m[fe + "f1_median_hz"] = json_number(median(fe_f1));
+    m["lumped_" + p + "_f1_median_hz"] = json_number(median(lu_f1));
+    const auto& tu = map_summary.value("timing_us", nlohmann::json::object());
+    auto tm = [&](const std::string& col) {
+      return tu.contains(col) && tu[col].is_number() ? tu[col].get<double>() : kNaN;
+    };
+    m[fe + "us_median"] = json_number(tm(fe + "us_median"));
+    m["lumped_" + p + "_us_median"] = json_number(tm("lumped_" + p + "_us_median"));
+  }
+  return m;
+}
+
+namespace {
+
+std::vector<std::string> write_study_figure(const std::string& dir, const StudyOptions& o,
+                                            const nlohmann::json& rows) {
+  using output::Axis;
+  using output::LineChartPanel;
+  using output::LineSeries;
+  bool numeric = true;
+  for (const auto& v : o.values) numeric = numeric && std::isfinite(v.number);
+  const bool log_x = o.scaled && numeric;
+  std::vector<double> x;
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    x.push_back(numeric ? o.values[k].number : static_cast<double>(k + 1));
+  const std::string xlabel = numeric ? o.key : o.key + " (value number, see study.csv)";
+  auto get = [](const nlohmann::json& r, const std::string& c) {
+    return r.contains(c) && r[c].is_number() ? r[c].get<double>() : kNaN;
+  };
+  const output::Rgb colors[6] = {{0, 114, 178},   {213, 94, 0},  {0, 158, 115},
+                                 {204, 121, 167}, {230, 159, 0}, {86, 180, 233}};
+  const output::Marker markers[3] = {output::Marker::circle, output::Marker::square,
+                                     output::Marker::triangle};
+  const char* vshort[2] = {"passive chain", "no passive chain"};
+  auto series = [&](const std::string& label, const std::string& col, int color, int vi,
+                    int marker) {
+    LineSeries s;
+    s.label = label;
+    s.color = colors[color];
+    s.marker = markers[marker];
+    s.dashed = vi == 1;
+    s.x = x;
+    for (const auto& r : rows) s.y.push_back(get(r, col));
+    return s;
+  };
+  LineChartPanel freq, err, defl, local, ratio, cost;
+  const Axis ax{xlabel, log_x, {}, {}};
+  freq.title = "(a) f1, median over poses";
+  freq.x = ax;
+  freq.y = Axis{"f1 (Hz)", log_x, {}, {}};
+  err.title = "(b) lumped frequencies against FE, worst pose";
+  err.x = ax;
+  err.y = Axis{"max over poses of |relative error|", true, 1e-4, 10.0};
+  defl.title = "(c) lumped deflection against FE, worst pose";
+  defl.x = ax;
+  defl.y = Axis{"max over poses of |relative error|", true, {}, {}};
+  local.title = "(d) poses whose lowest FE mode is a local one";
+  local.x = ax;
+  local.y = Axis{"fraction of poses", false, 0.0, 1.0};
+  ratio.title = "(e) lowest local FE mode over the FE f1";
+  ratio.x = ax;
+  ratio.y = Axis{"min over poses of f_local / f1 (ratio)", true, {}, {}};
+  cost.title = "(f) cost, median over poses";
+  cost.x = ax;
+  cost.y = Axis{"time per pose and variant (µs)", true, 0.1, 1e4};
+  for (int vi = 0; vi < 2; ++vi) {
+    const std::string v = kVariants[vi];
+    freq.series.push_back(
+        series(std::string("FE, ") + vshort[vi], "fe_" + v + "_f1_median_hz", vi * 3, vi, 0));
+    freq.series.push_back(series(std::string("lumped, ") + vshort[vi],
+                                 "lumped_" + v + "_f1_median_hz", vi * 3 + 1, vi, 1));
+    for (int k = 0; k < 2; ++k) {
+      const std::string q = "f" + std::to_string(k + 1);
+      err.series.push_back(
+          series(q + ", " + vshort[vi], "err_" + v + "_" + q + "_max_abs_rel", k + 3 * vi, vi, k));
+    }
+    defl.series.push_back(
+        series(vshort[vi], "err_" + v + "_deflection_max_abs_rel", vi * 3, vi, 0));
+    local.series.push_back(series(vshort[vi], "fe_" + v + "_local_first_frac", vi * 3, vi, 0));
+    ratio.series.push_back(
+        series(vshort[vi], "fe_" + v + "_min_local_over_f1_ratio", vi * 3, vi, 0));
+    cost.series.push_back(
+        series(std::string("FE, ") + vshort[vi], "fe_" + v + "_us_median", vi * 3, vi, 0));
+    cost.series.push_back(series(std::string("lumped, ") + vshort[vi], "lumped_" + v + "_us_median",
+                                 vi * 3 + 1, vi, 1));
+  }
+  // Headroom above the data for the legend.
+  double top = 1;
+  for (const auto& sr : ratio.series)
+    for (double y : sr.y)
+      if (std::isfinite(y)) top = std::max(top, y);
+  ratio.y.max = std::pow(10.0, std::ceil(std::log10(top)) + 1);
+  LineSeries one;
+  one.label = "f_local = f1";
+  one.color = output::Rgb{90, 90, 90};
+  one.marker = output::Marker::none;
+  one.dashed = true;
+  one.x = {x.front(), x.back()};
+  one.y = {1.0, 1.0};
+  ratio.series.push_back(one);
+  output::Figure f;
+  f.width = 2400;
+  f.height = 1400;
+  f.columns = 3;
+  f.font_scale = 0.85;
+  f.title = "Study of " + o.key + " over " + std::to_string(o.grid.size()) + " poses";
+  f.panels = {freq, err, defl, local, ratio, cost};
+  const auto p = fs::path(dir) / "study.png";
+  output::save_figure(f, p);
+  return {p.string()};
+}
+
+}  // namespace
+
+StudyOutcome run_study(const Config& config, const StudyOptions& o) {
+  if (o.values.empty()) throw std::invalid_argument("--values/--scale: no values to study");
+  const auto t_start = Clock::now();
+  const fs::path dir(o.out_dir);
+  const int threads = o.threads > 0 ? o.threads : omp_get_num_procs();
+  const std::vector<std::string> metrics = metric_columns();
+  std::vector<std::string> cols = {"index", "key", "value", "multiplier", "folder"};
+  cols.insert(cols.end(), metrics.begin(), metrics.end());
+
+  StudyOutcome out;
+  out.values = o.values.size();
+  fs::create_directories(dir);
+  InterruptGuard guard;
+  std::string csv = csv_header(cols) + "\n";
+  nlohmann::json rows = nlohmann::json::array();
+  for (std::size_t k = 0; k < o.values.size(); ++k) {
+    if (InterruptGuard::requested() || (o.stop && o.stop(k))) {
+      out.interrupted = true;
+      break;
+    }
+    const StudyValue& v = o.values[k];
+    Config c = config;
+    c.set(o.key, v.text);
+    const Settings s = settings(c);
+    char folder[32];
+    std::snprintf(folder, sizeof folder, "value_%02zu", k + 1);
+    if (o.progress)
+      std::fprintf(stderr, "stiffmap study: value %zu of %zu: %s = %s\n", k + 1, o.values.size(),
+                   o.key.c_str(), v.text.c_str());
+    MapOptions mo;
+    mo.grid = o.grid;
+    mo.grid_spec = o.grid_spec;
+    mo.threads = o.threads;
+    mo.out_dir = (dir / folder).string();
+    mo.progress = o.progress;
+    mo.figures = false;
+    if (o.stop) mo.stop = [&](std::size_t) { return o.stop(k); };
+    const MapOutcome r = run_map(c, s, mo);
+    if (!r.complete) {
+      out.interrupted = true;
+      break;
+    }
+    nlohmann::json m =
+        study_metrics(read_file((dir / folder / "map.csv").string()), r.summary, s.fe.modes);
+    nlohmann::json row = {{"index", k + 1},
+                          {"key", o.key},
+                          {"value", v.text},
+                          {"multiplier", json_number(v.multiplier)},
+                          {"folder", folder}};
+    std::string line = std::to_string(k + 1) + "," + o.key + "," + v.text + "," +
+                       format_double(v.multiplier) + "," + folder;
+    for (const auto& col : metrics) {
+      row[col] = m[col];
+      line += ',';
+      if (m[col].is_number()) line += format_double(m[col].get<double>());
+    }
+    csv += line + "\n";
+    rows.push_back(row);
+    ++out.values_done;
+  }
+  out.complete = out.values_done == o.values.size();
+  out.interrupted = out.interrupted || InterruptGuard::requested();
+  out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+
+  nlohmann::json summary;
+  summary["complete"] = out.complete;
+  summary["key"] = o.key;
+  summary["mode"] = o.scaled ? "scale" : "values";
+  summary["base_value"] = config.get(o.key).index() == 2 ? nlohmann::json(config.text(o.key))
+                                                         : nlohmann::json(config.number(o.key));
+  nlohmann::json vals = nlohmann::json::array();
+  for (const auto& v : o.values) vals.push_back(v.text);
+  summary["values"] = vals;
+  summary["values_done"] = out.values_done;
+  summary["grid"] = {{"spec", o.grid_spec},
+                     {"nx", o.grid.x_mm.size()},
+                     {"ny", o.grid.y_mm.size()},
+                     {"x_mm", o.grid.x_mm},
+                     {"y_mm", o.grid.y_mm}};
+  summary["results"] = rows;
+  summary["configuration_toml"] = config.to_toml();
+  summary["environment"] = environment(threads);
+  summary["run"] = {{"seconds", out.seconds}};
+  summary["units"] = {
+      {"err_*_rel",
+       "|relative error| of the lumped model against FE over the reachable poses: max, mean "
+       "and RMS of |(lumped - fe) / fe| (f1, f2: the FE modes paired with lumped f1, f2; "
+       "deflection as in map.csv)"},
+      {"fe_*_local_first_frac",
+       "fraction of the poses with a paired f1 whose lowest FE mode is not f1's counterpart"},
+      {"fe_*_min_local_over_f1_ratio",
+       "min over poses of (lowest FE mode paired with no lumped mode) / (FE counterpart of f1), "
+       "over the poses where such a mode is among the fe.modes computed (local_ratio_poses)"},
+      {"*_us_median", "microseconds per pose and variant, median over the poses (map's timing)"}};
+  write_file_atomically((dir / "study.csv").string(), csv);
+  out.files.push_back((dir / "study.csv").string());
+  write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
+  out.files.push_back((dir / "summary.json").string());
+  if (out.complete && o.figures && !rows.empty())
+    for (auto& f : write_study_figure(dir.string(), o, rows)) out.files.push_back(f);
+  out.summary = std::move(summary);
+  return out;
+}
+
+}  // namespace stiffmap::compare
