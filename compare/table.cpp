@@ -129,7 +129,8 @@ std::string result_row(const TableLayout& t, const PoseResult& p) {
       if (m == ModelKind::Lumped && v == VariantKind::Passive) val(r.k7);
       if (m == ModelKind::Fe) {
         for (int i = 0; i < lumped_modes(v); ++i) {
-          const bool has = i < static_cast<int>(r.matched_to_lumped.size());
+          const bool has =
+              i < static_cast<int>(r.matched_to_lumped.size()) && r.matched_to_lumped[i] >= 0;
           val(has ? r.matched_to_lumped[i] + 1 : kNaN);
           val(has ? r.mac[i] : kNaN);
         }

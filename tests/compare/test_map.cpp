@@ -110,17 +110,48 @@ TEST(Map, ErrorColumnsFollowFromTheValueColumns) {
   const auto dir = scratch("errors");
   const MapRun r = run(small(dir));
   const auto& m = r.map;
-  for (const char* v : {"passive", "no_passive"}) {
-    const std::string V = v;
-    const int lf1 = m.column("lumped_" + V + "_f1_hz"), ff1 = m.column("fe_" + V + "_f1_hz"),
-              err = m.column("err_" + V + "_f1_lowest_rel");
-    if (ff1 < 0) GTEST_SKIP() << "the FE model is not part of the map yet";
+  const double L5 = settings(Config::defaults()).mech.link[5].length;
+  std::size_t checked = 0;
+  for (const std::string v : {"passive", "no_passive"}) {
+    auto num = [&](std::size_t k, const std::string& col) {
+      const int c = m.column(col);
+      EXPECT_GE(c, 0) << col;
+      return m.number(k, c);
+    };
+    const bool passive = v == "passive";
     for (std::size_t k = 0; k < m.rows.size(); ++k) {
-      const double e = m.number(k, err);
-      if (std::isnan(e)) continue;
-      EXPECT_NEAR(e, (m.number(k, lf1) - m.number(k, ff1)) / m.number(k, ff1), 1e-12);
+      if (num(k, "reachable") != 1) continue;
+      ++checked;
+      const double f1 = num(k, "fe_" + v + "_f1_hz");
+      EXPECT_NEAR(num(k, "err_" + v + "_f1_lowest_rel"),
+                  (num(k, "lumped_" + v + "_f1_hz") - f1) / f1, 1e-12);
+      for (int i = 1; i <= (passive ? 3 : 2); ++i) {
+        const std::string is = std::to_string(i);
+        const double j = num(k, "fe_" + v + "_match" + is);
+        const double err = num(k, "err_" + v + "_f" + is + "_rel");
+        if (std::isnan(j)) {
+          EXPECT_TRUE(std::isnan(err)) << "an unpaired lumped mode has no error";
+          continue;
+        }
+        const double fe = num(k, "fe_" + v + "_f" + std::to_string(static_cast<int>(j)) + "_hz");
+        EXPECT_NEAR(err, (num(k, "lumped_" + v + "_f" + is + "_hz") - fe) / fe, 1e-12);
+      }
+      Eigen::Vector3d a(num(k, "lumped_" + v + "_dx_m"), num(k, "lumped_" + v + "_dy_m"), 0);
+      Eigen::Vector3d b(num(k, "fe_" + v + "_dx_m"), num(k, "fe_" + v + "_dy_m"), 0);
+      if (passive) {
+        a(2) = L5 * num(k, "lumped_" + v + "_dtheta_rad");
+        b(2) = L5 * num(k, "fe_" + v + "_dtheta_rad");
+      }
+      const double ref = b.norm();
+      EXPECT_NEAR(num(k, "err_" + v + "_dx_rel"), (a(0) - b(0)) / ref, 1e-15);
+      EXPECT_NEAR(num(k, "err_" + v + "_dy_rel"), (a(1) - b(1)) / ref, 1e-15);
+      EXPECT_NEAR(num(k, "err_" + v + "_deflection_rel"), (a - b).norm() / ref, 1e-15);
+      if (passive) {
+        EXPECT_NEAR(num(k, "err_" + v + "_dtheta_rel"), (a(2) - b(2)) / ref, 1e-15);
+      }
     }
   }
+  EXPECT_GT(checked, 0u);
 }
 
 TEST(Map, SummaryStatisticsMatchTheCsv) {
