@@ -192,7 +192,8 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<st
   std::vector<FieldGrid*> ptrs;
   for (auto& f : fields) ptrs.push_back(&f);
   const auto [factor, unit] = error_unit(ptrs);
-  auto fig = figure(o, title, 2);
+  // Below 1e-4 the difference is round-off (the static identity of MODEL.md): say so.
+  auto fig = figure(o, unit == "%" ? title : title + " (round-off level)", 2);
   fig.height = cols.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
