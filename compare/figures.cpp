@@ -173,7 +173,7 @@ void frequency_figure(const MapData& d, const FigureOptions& o, const std::strin
   const std::string p = model + "_passive_f1_hz", q = model + "_no_passive_f1_hz";
   if (!has(d, p) || !has(d, q)) return;
   auto f = figure(o, std::string("First natural frequency, ") + model_title(model), 2);
-  f.height = o.height * 5 / 8;
+  f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
   f.panels.push_back(heat("(a) f₁, with passive chain", field(d, p, 1), "f₁", "Hz", scale));
   f.panels.push_back(heat("(b) f₁, without passive chain", field(d, q, 1), "f₁", "Hz", scale));
