@@ -148,7 +148,8 @@ void BM_Eigen6(benchmark::State& st) {
   EigenOptions opt;
   opt.num_modes = 6;
   if (st.range(2) > 0) opt.ncv = static_cast<int>(st.range(2));
-  if (st.range(3) > 0) opt.method = EigenMethod::StandardShiftInvert;
+  if (st.range(3) > 0)
+    opt.method = st.range(3) == 1 ? EigenMethod::StandardShiftInvert : EigenMethod::StandardLanczos;
   Modes modes, prev;
   require(solver.solve(sys, opt, prev), st);
   if (st.range(1)) opt.start = &prev.shapes;
@@ -187,7 +188,8 @@ void BM_Pose(benchmark::State& st) {
   require(eig.solve(sys, opt, prev), st);
   opt.start = &prev.shapes;
   opt.stiffness_factor = &stat.cholesky();  // shift 0: the eigen solve reuses the static factor
-  if (st.range(1) > 0) opt.method = EigenMethod::StandardShiftInvert;
+  if (st.range(1) > 0)
+    opt.method = st.range(1) == 1 ? EigenMethod::StandardShiftInvert : EigenMethod::StandardLanczos;
   const Eigen::MatrixXd F = unit_loads(l);
   Eigen::MatrixXd U(F.rows(), F.cols());
   int pose = 0;
@@ -216,7 +218,7 @@ BENCHMARK(BM_Factorize)
 BENCHMARK(BM_StaticSolve3)->Apply(sizes)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DenseStatic3)->Arg(100)->Arg(250)->Arg(1000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Eigen6)
-    ->ArgsProduct({{100, 250, 1000, 5000, 20000}, {0, 1}, {0}, {0, 1}})
+    ->ArgsProduct({{100, 250, 1000, 5000, 20000}, {0, 1}, {0}, {0, 1, 2}})
     ->ArgNames({"dofs", "warm", "ncv", "standard"})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Eigen6)
@@ -225,7 +227,7 @@ BENCHMARK(BM_Eigen6)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DenseEigen6)->Arg(100)->Arg(250)->Arg(1000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Pose)
-    ->ArgsProduct({{100, 250, 1000, 5000, 20000}, {0, 1}})
+    ->ArgsProduct({{100, 250, 1000, 5000, 20000}, {0, 1, 2}})
     ->ArgNames({"dofs", "standard"})
     ->Unit(benchmark::kMicrosecond);
 

@@ -225,8 +225,44 @@ Status Cholesky::solve(const Eigen::Ref<const Eigen::MatrixXd>& B,
 void Cholesky::solve(const double* b, double* x) const { impl_->factor.solve_raw(b, x, 1); }
 
 void Cholesky::solve_part(Part part, const double* b, double* x) const {
-  static constexpr int sys[4] = {CHOLMOD_L, CHOLMOD_Lt, CHOLMOD_P, CHOLMOD_Pt};
-  impl_->factor.solve_raw(b, x, 1, sys[static_cast<int>(part)]);
+  const cholmod_factor* L = impl_->factor.L();
+  if (L->is_super || !L->is_ll || L->itype != CHOLMOD_INT || L->xtype != CHOLMOD_REAL) {
+    static constexpr int sys[4] = {CHOLMOD_L, CHOLMOD_Lt, CHOLMOD_P, CHOLMOD_Pt};
+    impl_->factor.solve_raw(b, x, 1, sys[static_cast<int>(part)]);
+    return;
+  }
+  // Simplicial LL^T: column j holds L_jj first, then its off-diagonal entries. Done here rather
+  // than by cholmod_solve2, whose per-call setup dominates at a few hundred DOF.
+  const int n = static_cast<int>(L->n);
+  const int* perm = static_cast<const int*>(L->Perm);
+  const int* p = static_cast<const int*>(L->p);
+  const int* nz = static_cast<const int*>(L->nz);
+  const int* li = static_cast<const int*>(L->i);
+  const double* lx = static_cast<const double*>(L->x);
+  switch (part) {
+    case Part::L:
+      if (x != b) std::copy(b, b + n, x);
+      for (int j = 0; j < n; ++j) {
+        const double xj = x[j] / lx[p[j]];
+        x[j] = xj;
+        for (int k = p[j] + 1, e = p[j] + nz[j]; k < e; ++k) x[li[k]] -= lx[k] * xj;
+      }
+      break;
+    case Part::Lt:
+      if (x != b) std::copy(b, b + n, x);
+      for (int j = n - 1; j >= 0; --j) {
+        double s = x[j];
+        for (int k = p[j] + 1, e = p[j] + nz[j]; k < e; ++k) s -= lx[k] * x[li[k]];
+        x[j] = s / lx[p[j]];
+      }
+      break;
+    case Part::P:
+      for (int k = 0; k < n; ++k) x[k] = b[perm ? perm[k] : k];
+      break;
+    case Part::Pt:
+      for (int k = 0; k < n; ++k) x[perm ? perm[k] : k] = b[k];
+      break;
+  }
 }
 
 const Eigen::VectorXd& Cholesky::null_vector() const { return impl_->null; }

@@ -43,6 +43,7 @@ class Cholesky {
   void solve(const double* b, double* x) const;
 
   // Parts of A^{-1} = P^T L^{-T} L^{-1} P (P A P^T = L L^T): x = L^{-1} b, L^{-T} b, P b, P^T b.
+  // No allocation; x may alias b for L and Lt only.
   enum class Part { L, Lt, P, Pt };
   void solve_part(Part part, const double* b, double* x) const;
 

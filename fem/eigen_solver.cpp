@@ -2,10 +2,12 @@
 
 #include <Spectra/SymEigsSolver.h>
 #include <Spectra/SymGEigsShiftSolver.h>
+#include <Spectra/Util/SimpleRandom.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <sstream>
@@ -156,6 +158,11 @@ struct EigenSolver::Impl {
   SparseMatrix A;
   ShiftInvertOp op;
   Eigen::VectorXd start, work_a, work_b;
+  // StandardLanczos workspace, sized once per n.
+  Eigen::MatrixXd V, Y, X, MX;
+  Eigen::VectorXd alpha, beta, w, h, y0, random;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tridiag;
+  std::vector<int> order;
   explicit Impl(CholeskyOptions o) : chol(o), op(chol, A) {}
 };
 
@@ -222,10 +229,114 @@ Status EigenSolver::solve_standard(const Cholesky& chol, const SparseMatrix& Mr,
                              std::to_string(sigma) + " (" + attempts.str() + ")");
 }
 
+bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
+                                const EigenOptions& options, double sigma, bool warm, int ncv,
+                                Modes& out) {
+  const int n = static_cast<int>(Mr.rows());
+  const int k = options.num_modes;
+  const int max_dim = std::min(n, 2 * ncv);
+  Impl& d = *impl_;
+  d.work_a.resize(n);
+  d.work_b.resize(n);
+  d.w.resize(n);
+  d.y0.resize(n);
+  d.h.resize(max_dim);
+  d.alpha.resize(max_dim);
+  d.beta.resize(max_dim);
+  d.V.resize(n, max_dim);
+  if (d.random.size() != n) {
+    Spectra::SimpleRandom<double> rng(0);
+    d.random = rng.random_vec(n);
+    d.random /= d.random.norm();
+  }
+  const StandardOp sop(chol, Mr, d.work_a, d.work_b);
+  if (warm && d.start.allFinite() && d.start.norm() > 0.0) {
+    d.work_a.noalias() = Mr * d.start;
+    chol.solve_part(Cholesky::Part::P, d.work_a.data(), d.work_b.data());
+    chol.solve_part(Cholesky::Part::L, d.work_b.data(), d.y0.data());
+    // A generic component, so that a mode absent from the previous pose's modes (one crossing in
+    // from above, or decoupled from them) is still in the Krylov space.
+    d.y0 += 1e-3 * d.y0.norm() * d.random;
+  } else {
+    d.y0 = d.random;
+  }
+  const double y0_norm = d.y0.norm();
+  if (!(y0_norm > 0.0) || !std::isfinite(y0_norm)) return false;
+  d.V.col(0) = d.y0 / y0_norm;
+  const double eps23 = std::pow(std::numeric_limits<double>::epsilon(), 2.0 / 3.0);
+  long ops = 0;
+  for (int j = 0; j < max_dim; ++j) {
+    sop.perform_op(d.V.col(j).data(), d.w.data());
+    ++ops;
+    const double w_norm = d.w.norm();
+    // Three-term recurrence, then one classical Gram-Schmidt pass against the whole basis
+    // (full reorthogonalization).
+    d.alpha[j] = d.V.col(j).dot(d.w);
+    d.w -= d.alpha[j] * d.V.col(j);
+    if (j > 0) d.w -= d.beta[j - 1] * d.V.col(j - 1);
+    const auto Vj = d.V.leftCols(j + 1);
+    auto h = d.h.head(j + 1);
+    h.noalias() = Vj.transpose() * d.w;
+    d.w.noalias() -= Vj * h;
+    d.alpha[j] += h[j];
+    d.beta[j] = d.w.norm();
+    const int m = j + 1;
+    if (m >= std::min(ncv, n)) {
+      d.tridiag.computeFromTridiagonal(d.alpha.head(m), d.beta.head(m - 1),
+                                       Eigen::ComputeEigenvectors);
+      if (d.tridiag.info() != Eigen::Success) return false;
+      const Eigen::VectorXd& theta = d.tridiag.eigenvalues();  // ascending
+      const Eigen::MatrixXd& S = d.tridiag.eigenvectors();
+      // The k largest in magnitude, as Spectra's SortRule::LargestMagn.
+      std::vector<int>& order = d.order;
+      order.resize(m);
+      std::iota(order.begin(), order.end(), 0);
+      std::partial_sort(order.begin(), order.begin() + k, order.end(),
+                        [&](int a, int b) { return std::abs(theta[a]) > std::abs(theta[b]); });
+      bool converged = true;
+      for (int i = 0; i < k && converged; ++i) {
+        const double t = theta[order[i]];
+        converged = std::abs(S(m - 1, order[i])) * d.beta[j] <
+                    options.tolerance * std::max(eps23, std::abs(t));
+      }
+      if (converged) {
+        d.Y.resize(m, k);
+        out.eigenvalues.resize(k);
+        for (int i = 0; i < k; ++i) {
+          d.Y.col(i) = S.col(order[i]);
+          out.eigenvalues[i] = sigma + 1.0 / theta[order[i]];
+        }
+        d.X.noalias() = d.V.leftCols(m) * d.Y;
+        out.shapes.resize(n, k);
+        for (int i = 0; i < k; ++i) {
+          chol.solve_part(Cholesky::Part::Lt, d.X.col(i).data(), d.work_a.data());
+          chol.solve_part(Cholesky::Part::Pt, d.work_a.data(), out.shapes.col(i).data());
+        }
+        // x^T M x = y^T C y = theta up to the converged residual (relative tolerance): no M
+        // products needed for the normalization.
+        for (int i = 0; i < k; ++i) out.shapes.col(i) /= std::sqrt(theta[order[i]]);
+        if (!out.eigenvalues.allFinite() || !out.shapes.allFinite()) return false;
+        out.shift = sigma;
+        out.operations = ops;
+        out.restarts = 0;
+        out.fallback = false;
+        finish(out);
+        return true;
+      }
+    }
+    if (m == max_dim) break;
+    // Invariant subspace before convergence: Spectra restarts with a new vector; hand over.
+    if (!(d.beta[j] > std::numeric_limits<double>::epsilon() * std::sqrt(n) * w_norm)) return false;
+    d.V.col(j + 1) = d.w / d.beta[j];
+  }
+  return false;
+}
+
 Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
                           const EigenOptions& options, Modes& out) {
   const int n = static_cast<int>(Kr.rows());
   const int k = options.num_modes;
+  out.fallback = false;
   if (Kr.rows() != Kr.cols() || Mr.rows() != n || Mr.cols() != n || k < 1 || k > n)
     return Status::failure(StatusCode::InvalidArgument,
                            "EigenSolver: need square K_r, M_r of equal size and 1 <= k <= n");
@@ -277,6 +388,12 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
   if (warm) impl_->start = options.start->rowwise().sum();
   if (options.method == EigenMethod::StandardShiftInvert)
     return solve_standard(op.active(), Mr, options, sigma, warm, ncv, out);
+  if (options.method == EigenMethod::StandardLanczos) {
+    if (solve_lanczos(op.active(), Mr, options, sigma, warm, ncv, out)) return Status::success();
+    const Status st = solve_standard(op.active(), Mr, options, sigma, warm, ncv, out);
+    out.fallback = true;
+    return st;
+  }
   MassOp bop(Mr);
   std::ostringstream attempts;
   for (int attempt = 0; attempt < 2; ++attempt) {
@@ -331,6 +448,7 @@ Status solve_dense_eigen(const SparseMatrix& Kr, const SparseMatrix& Mr, int num
   out.shift = 0.0;
   out.operations = 0;
   out.restarts = 0;
+  out.fallback = false;
   finish(out);
   return Status::success();
 }

@@ -16,6 +16,11 @@ enum class EigenMethod {
   // - sigma) with P (K - sigma M) P^T = L L^T, solved by Spectra SymEigsSolver: no M products in
   // the orthogonalization (measured faster, see docs/fem.md).
   StandardShiftInvert,
+  // Same standard-form operator and start vector, with the library's own Lanczos (full
+  // reorthogonalization, no restart, workspace kept across calls): Spectra's convergence test after
+  // ncv steps, the basis then extended up to min(n, 2 ncv). Falls back to StandardShiftInvert
+  // (Modes::fallback) on breakdown or if not converged by then. See docs/fem.md.
+  StandardLanczos,
 };
 
 struct EigenOptions {
@@ -43,6 +48,7 @@ struct Modes {
   double shift = 0.0;           // sigma actually used (sparse path)
   long operations = 0;          // applications of (K - sigma M)^{-1} M
   long restarts = 0;            // Lanczos restarts
+  bool fallback = false;        // StandardLanczos handed over to Spectra
 
   Eigen::VectorXd frequencies_hz() const;  // sqrt(max(lambda, 0)) / 2 pi
 };
@@ -67,6 +73,8 @@ class EigenSolver {
  private:
   Status solve_standard(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,
                         double sigma, bool warm, int ncv, Modes& out);
+  bool solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,
+                     double sigma, bool warm, int ncv, Modes& out);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -336,7 +336,7 @@ struct Access {
 
     fem::EigenOptions eo;
     eo.num_modes = std::min(model.options.modes, res.dofs - 1);
-    eo.method = fem::EigenMethod::StandardShiftInvert;
+    eo.method = fem::EigenMethod::StandardLanczos;
     eo.shift = 0.0;  // K_r has just factorized: positive definite, and its factor is reused
     eo.stiffness_factor = &m.statics_.cholesky();
     eo.start = (res.reused && m.warm_.rows() == res.dofs && m.warm_.cols() == eo.num_modes)

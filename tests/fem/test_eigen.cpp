@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <tuple>
 
 #include "fem/eigen_solver.hpp"
 #include "fem/static_solver.hpp"
@@ -258,6 +259,122 @@ TEST(Eigen, WarmStartReproducesColdResultAtNeighbouringConfiguration) {
   for (int j = 0; j < 6; ++j)
     EXPECT_NEAR(standard.eigenvalues[j], cold.eigenvalues[j], 1e-9 * cold.eigenvalues[j]);
   expect_valid_modes(sys.Kr(), sys.Mr(), standard, standard.eigenvalues[0]);
+}
+
+// The library's own Lanczos (StandardLanczos) against the dense solver and Spectra's standard
+// form, cold and warm-started, on the frame with everything.
+TEST(Eigen, OwnLanczosMatchesDenseAndSpectra) {
+  Section s = steel(0.02);
+  s.rotary_inertia = true;
+  Model m = straight_beam(10, 1.0, 0.7, s, Support::Clamped, Support::Free, BeamTheory::Timoshenko);
+  const int sec = m.add_section(steel());
+  const int a = m.add_node(0.2, 1.0), b = m.add_node(0.2, 1.0), c = m.add_node(0.5, 1.3);
+  m.add_beam(5, a, sec);
+  m.add_slider(a, b, {1.0, 1.0});
+  m.add_beam(b, 10, sec);
+  m.add_rigid_body(10, {c});
+  m.add_point_mass(c, 0.2, 1e-4);
+  m.add_ground_spring(a, 1e3, 0.0, 10.0);
+  System sys(m);
+  EigenSolver solver;
+  EigenOptions opt;
+  opt.num_modes = 6;
+  Modes dense, spectra, cold, warm;
+  ASSERT_TRUE(solve_dense_eigen(sys.Kr(), sys.Mr(), 6, dense).ok());
+  opt.method = EigenMethod::StandardShiftInvert;
+  ASSERT_TRUE(solver.solve(sys, opt, spectra).ok());
+  opt.method = EigenMethod::StandardLanczos;
+  Status st = solver.solve(sys, opt, cold);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_FALSE(cold.fallback);
+  m.set_node_position(c, 0.51, 1.29);
+  sys.update(m);
+  Modes dense2, spectra2;
+  ASSERT_TRUE(solve_dense_eigen(sys.Kr(), sys.Mr(), 6, dense2).ok());
+  opt.method = EigenMethod::StandardShiftInvert;
+  ASSERT_TRUE(solver.solve(sys, opt, spectra2).ok());
+  opt.method = EigenMethod::StandardLanczos;
+  opt.start = &cold.shapes;
+  st = solver.solve(sys, opt, warm);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_FALSE(warm.fallback);
+  for (const auto& [mine, ref, sp] :
+       {std::tuple<const Modes*, const Modes*, const Modes*>{&cold, &dense, &spectra},
+        {&warm, &dense2, &spectra2}}) {
+    for (int j = 0; j < 6; ++j) {
+      EXPECT_NEAR(mine->eigenvalues[j], ref->eigenvalues[j], 1e-9 * ref->eigenvalues[j]);
+      EXPECT_NEAR(mine->eigenvalues[j], sp->eigenvalues[j], 1e-10 * sp->eigenvalues[j]);
+      const double scale = ref->shapes.col(j).cwiseAbs().maxCoeff();
+      EXPECT_LE((mine->shapes.col(j) - ref->shapes.col(j)).cwiseAbs().maxCoeff(), 1e-6 * scale);
+      EXPECT_LE((mine->shapes.col(j) - sp->shapes.col(j)).cwiseAbs().maxCoeff(), 1e-6 * scale);
+    }
+  }
+  expect_valid_modes(sys.Kr(), sys.Mr(), warm, dense2.eigenvalues[0]);
+}
+
+// A cantilever and a separate spring-mass oscillator: uncoupled, so the first configuration's
+// six modes have exactly no component on the oscillator. Its stiffness then drops so that it
+// becomes the lowest mode (crossing six beam modes); the warm-started solve must find it (it
+// does through the generic component added to the start vector, and fails without it).
+TEST(Eigen, OwnLanczosFindsAModeCrossingInFromAbove) {
+  const Section s = steel();
+  Model m = straight_beam(16, 1.0, 0.0, s, Support::Clamped, Support::Free);
+  const int osc = m.add_node(2.0, 0.0);
+  const double mass = 1.0;
+  m.add_point_mass(osc, mass, 1.0);
+  m.add_ground_spring(osc, 1e12, 1e12, 1e12);
+  System sys(m);
+  EigenSolver solver;
+  EigenOptions opt;
+  opt.num_modes = 6;
+  opt.method = EigenMethod::StandardLanczos;
+  Modes first, dense_first;
+  ASSERT_TRUE(solver.solve(sys, opt, first).ok());
+  ASSERT_TRUE(solve_dense_eigen(sys.Kr(), sys.Mr(), 6, dense_first).ok());
+  for (int j = 0; j < 6; ++j)
+    EXPECT_NEAR(first.eigenvalues[j], dense_first.eigenvalues[j],
+                1e-9 * dense_first.eigenvalues[j]);
+  // The oscillator's rows are rounding-level (cold random start); zero them exactly.
+  Eigen::MatrixXd start = first.shapes;
+  EXPECT_LE(start.bottomRows(3).cwiseAbs().maxCoeff(), 1e-12 * start.cwiseAbs().maxCoeff());
+  start.bottomRows(3).setZero();
+  // Oscillator u_x at half the lowest beam eigenvalue.
+  m.set_ground_spring(0, 0.5 * dense_first.eigenvalues[0] * mass, 1e12, 1e12);
+  sys.update(m);
+  Modes crossed, dense;
+  opt.start = &start;
+  const Status st = solver.solve(sys, opt, crossed);
+  ASSERT_TRUE(st.ok()) << st.message;
+  ASSERT_TRUE(solve_dense_eigen(sys.Kr(), sys.Mr(), 6, dense).ok());
+  EXPECT_NEAR(dense.eigenvalues[0], 0.5 * dense_first.eigenvalues[0],
+              1e-9 * dense_first.eigenvalues[0]);
+  EXPECT_EQ(dense.shapes.col(0).head(sys.num_reduced() - 3).cwiseAbs().maxCoeff(), 0.0)
+      << "the lowest mode is the oscillator's, on the last three reduced DOFs";
+  for (int j = 0; j < 6; ++j)
+    EXPECT_NEAR(crossed.eigenvalues[j], dense.eigenvalues[j], 1e-9 * dense.eigenvalues[j]);
+  expect_valid_modes(sys.Kr(), sys.Mr(), crossed, dense.eigenvalues[0]);
+}
+
+// With a basis too small to converge (ncv = k + 1, at most 2 ncv Lanczos steps) the own Lanczos
+// hands over to Spectra, which restarts; the result is still the dense one.
+TEST(Eigen, OwnLanczosFallsBackToSpectra) {
+  const Section s = steel();
+  Model m = straight_beam(40, 1.0, 0.3, s, Support::Clamped, Support::Pinned);
+  System sys(m);
+  EigenSolver solver;
+  EigenOptions opt;
+  opt.num_modes = 6;
+  opt.ncv = 7;
+  opt.method = EigenMethod::StandardLanczos;
+  Modes modes, dense;
+  const Status st = solver.solve(sys, opt, modes);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_TRUE(modes.fallback);
+  EXPECT_GT(modes.restarts, 0);
+  ASSERT_TRUE(solve_dense_eigen(sys.Kr(), sys.Mr(), 6, dense).ok());
+  for (int j = 0; j < 6; ++j)
+    EXPECT_NEAR(modes.eigenvalues[j], dense.eigenvalues[j], 1e-9 * dense.eigenvalues[j]);
+  expect_valid_modes(sys.Kr(), sys.Mr(), modes, dense.eigenvalues[0]);
 }
 
 TEST(Eigen, ExplicitShiftAndBadInputs) {
