@@ -64,6 +64,7 @@ std::vector<std::string> metric_columns() {
       for (const char* s : {"max_abs", "mean_abs", "rms"}) c.push_back(e + q + "_" + s + "_rel");
     const std::string fe = std::string("fe_") + v + "_";
     c.push_back(fe + "local_first_frac");
+    c.push_back(fe + "f1_not_lowest_frac");
     c.push_back(fe + "f1_unpaired_poses");
     c.push_back(fe + "min_local_over_f1_ratio");
     c.push_back(fe + "local_ratio_poses");
@@ -203,26 +204,29 @@ nlohmann::json study_metrics(const std::string& map_csv, const nlohmann::json& m
     }
     // Local modes: FE modes paired with no lumped mode.
     const int lumped_modes = p == "passive" ? 3 : 2;
-    std::size_t paired_poses = 0, local_first = 0, unpaired = 0, ratio_poses = 0;
+    std::size_t fe_poses = 0, paired_poses = 0, local_first = 0, not_lowest = 0, unpaired = 0,
+                ratio_poses = 0;
     double min_ratio = kNaN;
     std::vector<double> fe_f1, lu_f1;
     for (std::size_t r = 0; r < t.rows.size(); ++r) {
-      const double m1 = t.number(r, t.column("fe_" + p + "_match1"));
-      if (!std::isfinite(m1)) continue;  // unreachable or FE failed
+      if (!std::isfinite(t.number(r, t.column("fe_" + p + "_f1_hz")))) continue;  // no FE here
+      ++fe_poses;
       lu_f1.push_back(t.number(r, t.column("lumped_" + p + "_f1_hz")));
-      if (m1 < 1) {
+      std::set<int> matched;
+      for (int i = 1; i <= lumped_modes; ++i) {
+        const double mi = t.number(r, t.column("fe_" + p + "_match" + std::to_string(i)));
+        if (mi >= 1) matched.insert(static_cast<int>(mi));  // empty (or 0 in older files): none
+      }
+      if (!matched.count(1)) ++local_first;
+      const double m1 = t.number(r, t.column("fe_" + p + "_match1"));
+      if (!(m1 >= 1)) {
         ++unpaired;
         continue;
       }
       ++paired_poses;
-      if (m1 > 1) ++local_first;
+      if (m1 > 1) ++not_lowest;
       const double f1 = t.number(r, t.column("fe_" + p + "_f" + format_double(m1) + "_hz"));
       fe_f1.push_back(f1);
-      std::set<int> matched;
-      for (int i = 1; i <= lumped_modes; ++i) {
-        const double mi = t.number(r, t.column("fe_" + p + "_match" + std::to_string(i)));
-        if (mi >= 1) matched.insert(static_cast<int>(mi));
-      }
       for (int j = 1; j <= fe_modes; ++j) {
         if (matched.count(j)) continue;
         const double fj = t.number(r, t.column("fe_" + p + "_f" + std::to_string(j) + "_hz"));
@@ -235,7 +239,9 @@ nlohmann::json study_metrics(const std::string& map_csv, const nlohmann::json& m
     }
     const std::string fe = "fe_" + p + "_";
     m[fe + "local_first_frac"] =
-        json_number(paired_poses ? static_cast<double>(local_first) / paired_poses : kNaN);
+        json_number(fe_poses ? static_cast<double>(local_first) / fe_poses : kNaN);
+    m[fe + "f1_not_lowest_frac"] =
+        json_number(paired_poses ? static_cast<double>(not_lowest) / paired_poses : kNaN);
     m[fe + "f1_unpaired_poses"] = unpaired;
     m[fe + "min_local_over_f1_ratio"] = json_number(min_ratio);
     m[fe + "local_ratio_poses"] = ratio_poses;
@@ -442,7 +448,11 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
        "and RMS of |(lumped - fe) / fe| (f1, f2: the FE modes paired with lumped f1, f2; "
        "deflection as in map.csv)"},
       {"fe_*_local_first_frac",
-       "fraction of the poses with a paired f1 whose lowest FE mode is not f1's counterpart"},
+       "fraction of the poses with FE results whose lowest FE mode is paired with no lumped "
+       "mode (a local mode)"},
+      {"fe_*_f1_not_lowest_frac",
+       "fraction of the poses with a paired f1 whose lowest FE mode is not f1's counterpart "
+       "(a local mode, or lumped modes whose FE counterparts swap order)"},
       {"fe_*_min_local_over_f1_ratio",
        "min over poses of (lowest FE mode paired with no lumped mode) / (FE counterpart of f1), "
        "over the poses where such a mode is among the fe.modes computed (local_ratio_poses)"},

@@ -336,3 +336,34 @@ TEST(Study, BadValuesOrScaleExitTwoWithAMessageAndWriteNothing) {
   EXPECT_NE(text.find("--elements"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
+
+TEST(Study, LocalModeMetricsFollowTheirDefinitions) {
+  std::string csv = "x_mm,y_mm,reachable";
+  for (const std::string v : {"passive", "no_passive"}) {
+    for (int i = 1; i <= 6; ++i) csv += ",fe_" + v + "_f" + std::to_string(i) + "_hz";
+    for (int i = 1; i <= 3; ++i) csv += ",fe_" + v + "_match" + std::to_string(i);
+    csv += ",lumped_" + v + "_f1_hz";
+    for (const char* q : {"f1", "f2", "deflection"}) csv += ",err_" + v + "_" + q + "_rel";
+  }
+  const std::string empty_variant = ",,,,,,,,,,,,,";
+  csv += "\n0,0,1,10,20,30,40,50,60,1,2,3,9,0.1,,1e-12" + empty_variant;
+  csv += "\n1,0,1,5,12,30,40,50,60,2,3,4,11,-0.3,,1e-12" + empty_variant;  // local mode first
+  csv += "\n2,0,1,7,20,30,40,50,60,,2,3,8,,,1e-12" + empty_variant;        // f1 unpaired
+  csv += "\n3,0,1,10,11,30,40,50,60,2,1,3,8,,,1e-12" + empty_variant;      // f1, f2 swap order
+  csv += "\n4,0,0,,,,,,,,,,,,," + empty_variant + "\n";                    // unreachable
+  const nlohmann::json m = study_metrics(csv, nlohmann::json::object(), 6);
+  EXPECT_EQ(m["poses"], 5);
+  EXPECT_EQ(m["reachable"], 4);
+  EXPECT_EQ(m["fe_passive_local_first_frac"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(m["fe_passive_f1_not_lowest_frac"].get<double>(), 2.0 / 3.0);
+  EXPECT_EQ(m["fe_passive_f1_unpaired_poses"], 1);
+  EXPECT_DOUBLE_EQ(m["fe_passive_min_local_over_f1_ratio"].get<double>(), 5.0 / 12.0);
+  EXPECT_EQ(m["fe_passive_local_ratio_poses"], 3);
+  EXPECT_DOUBLE_EQ(m["fe_passive_f1_median_hz"].get<double>(), 11.0);
+  EXPECT_DOUBLE_EQ(m["lumped_passive_f1_median_hz"].get<double>(), 8.5);
+  EXPECT_DOUBLE_EQ(m["err_passive_f1_max_abs_rel"].get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(m["err_passive_f1_mean_abs_rel"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(m["err_passive_f1_rms_rel"].get<double>(), std::sqrt(0.05));
+  EXPECT_TRUE(m["err_passive_f2_max_abs_rel"].is_null());
+  EXPECT_TRUE(m["fe_no_passive_local_first_frac"].is_null());
+}
