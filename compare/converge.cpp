@@ -516,8 +516,12 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
   out.files.push_back((dir / "convergence.csv").string());
   write_file_atomically((dir / "summary.json").string(), s.dump(2) + "\n");
   out.files.push_back((dir / "summary.json").string());
-  if (out.complete && o.figures)
+  if (out.complete && o.figures) {
     for (auto& f : write_convergence_figures(dir.string(), s)) out.files.push_back(f);
+  } else if (!out.complete) {
+    // Figures of an earlier run would not match these files.
+    for (const char* f : {"convergence.png", "cost_accuracy.png"}) fs::remove(dir / f);
+  }
   out.summary = std::move(s);
   return out;
 }

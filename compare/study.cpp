@@ -461,8 +461,11 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   out.files.push_back((dir / "study.csv").string());
   write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
   out.files.push_back((dir / "summary.json").string());
-  if (out.complete && o.figures && !rows.empty())
+  if (out.complete && o.figures && !rows.empty()) {
     for (auto& f : write_study_figure(dir.string(), o, rows)) out.files.push_back(f);
+  } else if (!out.complete) {
+    fs::remove(dir / "study.png");  // an earlier run's figure would not match these files
+  }
   out.summary = std::move(summary);
   return out;
 }

@@ -148,6 +148,8 @@ TEST(Converge, StoppedRunWritesTheFinishedPosesMarkedIncomplete) {
   const auto dir = scratch("stop");
   auto o = small_converge(dir);
   o.stop = [](std::size_t done) { return done >= 1; };
+  fs::create_directories(dir);
+  write_file_atomically((dir / "convergence.png").string(), "an earlier run's figure");
   const Config config = Config::defaults();
   const ConvergeOutcome out = run_converge(config, settings(config), o);
   EXPECT_FALSE(out.complete);
