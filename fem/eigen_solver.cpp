@@ -281,7 +281,9 @@ bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
     d.alpha[j] += h[j];
     d.beta[j] = d.w.norm();
     const int m = j + 1;
-    if (m >= std::min(ncv, n)) {
+    // Checks at ncv, then every second step: one costs about as much as an operator application
+    // at 100-200 DOF (O(m^3) tridiagonal eigenvectors).
+    if (m >= std::min(ncv, n) && ((m - ncv) % 2 == 0 || m == max_dim)) {
       d.tridiag.computeFromTridiagonal(d.alpha.head(m), d.beta.head(m - 1),
                                        Eigen::ComputeEigenvectors);
       if (d.tridiag.info() != Eigen::Success) return false;
