@@ -25,6 +25,7 @@ std::string duration(double s) {
 }
 
 struct sigaction g_old_int, g_old_term;
+int g_depth = 0;  // nested guards (a study runs maps) share the first guard's handlers and flag
 
 }  // namespace
 
@@ -78,6 +79,7 @@ void Progress::print(std::size_t done, bool final) {
 }
 
 InterruptGuard::InterruptGuard() {
+  if (g_depth++ > 0) return;
   g_signal = 0;
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -87,6 +89,7 @@ InterruptGuard::InterruptGuard() {
 }
 
 InterruptGuard::~InterruptGuard() {
+  if (--g_depth > 0) return;
   sigaction(SIGINT, &g_old_int, nullptr);
   sigaction(SIGTERM, &g_old_term, nullptr);
 }

@@ -2,11 +2,13 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 
 #include "compare/figures.hpp"
 #include "compare/files.hpp"
 #include "compare/map.hpp"
+#include "compare/progress.hpp"
 #include "compare/table.hpp"
 #include "mechanism/kinematics.hpp"
 
@@ -241,4 +243,16 @@ TEST(Map, FiguresAreWrittenFromTheFolder) {
   fo.height = 600;
   const auto again = write_map_figures(dir.string(), fo);
   EXPECT_EQ(again.size(), r.figures.size());
+}
+
+TEST(Map, NestedInterruptGuardKeepsARequestedStop) {
+  InterruptGuard outer;
+  std::raise(SIGINT);
+  EXPECT_TRUE(InterruptGuard::requested());
+  {
+    InterruptGuard inner;
+    EXPECT_TRUE(InterruptGuard::requested()) << "an inner guard must not clear the outer's stop";
+  }
+  EXPECT_TRUE(InterruptGuard::requested());
+  InterruptGuard::reset();
 }
