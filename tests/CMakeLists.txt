@@ -10,8 +10,8 @@ foreach(module fem mechanism lumped mesh output compare app)
     target_link_libraries(test_${module} PRIVATE ${lib} GTest::gtest_main stiffmap_warnings)
     target_compile_definitions(test_${module} PRIVATE
       STIFFMAP_BINARY="$<TARGET_FILE:stiffmap>" STIFFMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    if(module STREQUAL "app")
-      add_dependencies(test_app stiffmap)
+    if(module STREQUAL "app" OR module STREQUAL "compare")
+      add_dependencies(test_${module} stiffmap)  # these tests run the executable too
     endif()
     gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()
