@@ -148,35 +148,51 @@ const char* model_title(const std::string& model) {
   return model == "lumped" ? "lumped model" : "finite elements";
 }
 
+// The variants a map holds, in panel order, with their titles.
+std::vector<std::pair<std::string, std::string>> variants_in(const MapData& d,
+                                                             const std::string& model) {
+  std::vector<std::pair<std::string, std::string>> v;
+  if (has(d, model + "_passive_f1_hz")) v.emplace_back(model + "_passive_", "with passive chain");
+  if (has(d, model + "_no_passive_f1_hz"))
+    v.emplace_back(model + "_no_passive_", "without passive chain");
+  return v;
+}
+
+std::string panel_letter(std::size_t i) { return std::string("(") + char('a' + i) + ") "; }
+
+// Fig. 4: x deflection on the first row, y deflection on the second, one column a variant.
 void deflection_figure(const MapData& d, const FigureOptions& o, const std::string& model,
                        const fs::path& path, std::vector<std::string>& written) {
-  const std::string p = model + "_passive_", q = model + "_no_passive_";
-  if (!has(d, p + "dx_m") || !has(d, q + "dx_m")) return;
-  auto f = figure(
-      o, std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")", 2);
+  const auto vs = variants_in(d, model);
+  if (vs.empty()) return;
+  auto f =
+      figure(o, std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")",
+             static_cast<int>(vs.size()));
   f.height = o.height * 3 / 4;
   const auto scale = magnitude_scale(o, o.deflection_range_um);
-  f.panels.push_back(
-      heat("(a) δx, with passive chain", field(d, p + "dx_m", 1e6), "δx", "µm", scale));
-  f.panels.push_back(
-      heat("(b) δx, without passive chain", field(d, q + "dx_m", 1e6), "δx", "µm", scale));
-  f.panels.push_back(
-      heat("(c) δy, with passive chain", field(d, p + "dy_m", 1e6), "δy", "µm", scale));
-  f.panels.push_back(
-      heat("(d) δy, without passive chain", field(d, q + "dy_m", 1e6), "δy", "µm", scale));
+  std::size_t i = 0;
+  for (const char* c : {"x", "y"})
+    for (const auto& [prefix, title] : vs)
+      f.panels.push_back(heat(panel_letter(i++) + "δ" + c + ", " + title,
+                              field(d, prefix + "d" + c + "_m", 1e6), std::string("δ") + c, "µm",
+                              scale));
   output::save_figure(f, path);
   written.push_back(path.string());
 }
 
+// Fig. 5: the first natural frequency, one panel a variant.
 void frequency_figure(const MapData& d, const FigureOptions& o, const std::string& model,
                       const fs::path& path, std::vector<std::string>& written) {
-  const std::string p = model + "_passive_f1_hz", q = model + "_no_passive_f1_hz";
-  if (!has(d, p) || !has(d, q)) return;
-  auto f = figure(o, std::string("First natural frequency, ") + model_title(model), 2);
+  const auto vs = variants_in(d, model);
+  if (vs.empty()) return;
+  auto f = figure(o, std::string("First natural frequency, ") + model_title(model),
+                  static_cast<int>(vs.size()));
   f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
-  f.panels.push_back(heat("(a) f₁, with passive chain", field(d, p, 1), "f₁", "Hz", scale));
-  f.panels.push_back(heat("(b) f₁, without passive chain", field(d, q, 1), "f₁", "Hz", scale));
+  std::size_t i = 0;
+  for (const auto& [prefix, title] : vs)
+    f.panels.push_back(
+        heat(panel_letter(i++) + "f₁, " + title, field(d, prefix + "f1_hz", 1), "f₁", "Hz", scale));
   output::save_figure(f, path);
   written.push_back(path.string());
 }
@@ -185,16 +201,20 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<st
                   const std::vector<std::string>& titles, const std::string& quantity,
                   const std::string& title, const fs::path& path,
                   std::vector<std::string>& written) {
-  for (const auto& c : cols)
-    if (!has(d, c)) return;
   std::vector<FieldGrid> fields;
-  for (const auto& c : cols) fields.push_back(field(d, c, 1));
+  std::vector<std::string> shown;
+  for (std::size_t i = 0; i < cols.size(); ++i)
+    if (has(d, cols[i])) {
+      fields.push_back(field(d, cols[i], 1));
+      shown.push_back(titles[i]);
+    }
+  if (fields.empty()) return;
   std::vector<FieldGrid*> ptrs;
   for (auto& f : fields) ptrs.push_back(&f);
   const auto [factor, unit] = error_unit(ptrs);
   // Below 1e-4 the difference is round-off (the static identity of MODEL.md): say so.
   auto fig = figure(o, unit == "%" ? title : title + " (round-off level)", 2);
-  fig.height = cols.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
+  fig.height = fields.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
   if (o.error_range_percent && unit == "%") {
@@ -203,7 +223,7 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<st
   }
   for (std::size_t i = 0; i < fields.size(); ++i) {
     for (double& v : fields[i].values) v *= factor;
-    fig.panels.push_back(heat(titles[i], fields[i], quantity, unit, scale, 0));
+    fig.panels.push_back(heat(shown[i], fields[i], quantity, unit, scale, 0));
   }
   output::save_figure(fig, path);
   written.push_back(path.string());
