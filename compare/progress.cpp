@@ -71,9 +71,11 @@ void Progress::print(std::size_t done, bool final) {
                  done, total_, 100 * frac, rate, eta.c_str());
     if (final) std::fprintf(out_, "\n");
   } else {
+    const std::string tail = !final           ? "ETA " + eta
+                             : done == total_ ? "done in " + duration(elapsed)
+                                              : "stopped after " + duration(elapsed);
     std::fprintf(out_, "%s: %zu/%zu (%.1f%%), %.0f/s, %s\n", what_.c_str(), done, total_,
-                 100 * frac, rate,
-                 final ? ("done in " + duration(elapsed)).c_str() : ("ETA " + eta).c_str());
+                 100 * frac, rate, tail.c_str());
   }
   std::fflush(out_);
 }
