@@ -322,7 +322,7 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
   char buf[200];
   std::snprintf(buf, sizeof buf,
                 "Lowest FE modes at x_B = %g mm, y_B = %g mm, with the paired lumped modes "
-                "(with passive chain)",
+                "(with passive chain; shapes scaled to be seen)",
                 xc, yc);
   fig.title = buf;
   fig.height = o.height;
@@ -345,7 +345,7 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
                   fe.frequencies_hz[j],
                   j < static_cast<int>(fe.platform_share.size()) ? fe.platform_share[j] : 0.0);
     fp.title = buf;
-    fp.deformed_label = "FE mode shape (scaled)";
+    fp.deformed_label = "FE mode";
     fig.panels.push_back(fp);
 
     output::MechanismPanel lp;
@@ -380,7 +380,7 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
     std::snprintf(buf, sizeof buf, "lumped mode %d: %.1f Hz (MAC %.3f)", i + 1,
                   lu.frequencies_hz[i], fe.mac[i]);
     lp.title = buf;
-    lp.deformed_label = "lumped mode (scaled)";
+    lp.deformed_label = "lumped mode";
     fig.panels.push_back(lp);
   }
   output::save_figure(fig, path);
