@@ -11,6 +11,7 @@
 #include <numbers>
 #include <numeric>
 #include <sstream>
+#include <variant>
 #include <vector>
 
 namespace stiffmap::fem {
@@ -147,6 +148,42 @@ void finish(Modes& out) {
   out.shapes = std::move(shapes);
 }
 
+// Runs one Spectra solve at ncv and, if it does not converge, once more with ncv doubled.
+// `attempt` returns the Status of a finished solve, or the number of modes that converged.
+template <class Attempt>
+Status with_ncv_retry(int n, int k, int ncv, const EigenOptions& options, double sigma,
+                      const std::string& what, Attempt attempt) {
+  std::ostringstream attempts;
+  for (int i = 0; i < 2; ++i) {
+    try {
+      const std::variant<Status, Eigen::Index> r = attempt(ncv);
+      if (const auto* s = std::get_if<Status>(&r)) return *s;
+      attempts << (i ? "; " : "") << "ncv=" << ncv << " maxit=" << options.max_iterations
+               << " tol=" << options.tolerance << ": " << std::get<Eigen::Index>(r) << " of " << k
+               << " converged";
+    } catch (const std::exception& e) {
+      attempts << (i ? "; " : "") << "ncv=" << ncv << ": " << e.what();
+    }
+    if (ncv == n) break;
+    ncv = std::min(n, 2 * ncv);
+  }
+  return Status::failure(
+      StatusCode::NoConvergence,
+      what + " did not converge with sigma=" + std::to_string(sigma) + " (" + attempts.str() + ")");
+}
+
+// Spectra's counters into `out`, whose eigenpairs are set; checked, sorted.
+template <class Solver>
+Status accept(const Solver& eigs, double sigma, Modes& out) {
+  out.shift = sigma;
+  out.operations = eigs.num_operations();
+  out.restarts = eigs.num_iterations();
+  if (!out.eigenvalues.allFinite() || !out.shapes.allFinite())
+    return Status::failure(StatusCode::NumericalIssue, "EigenSolver: non-finite result");
+  finish(out);
+  return Status::success();
+}
+
 }  // namespace
 
 Eigen::VectorXd Modes::frequencies_hz() const {
@@ -181,23 +218,23 @@ Status EigenSolver::solve_standard(const Cholesky& chol, const SparseMatrix& Mr,
   d.work_a.resize(n);
   d.work_b.resize(n);
   StandardOp sop(chol, Mr, d.work_a, d.work_b);
-  std::ostringstream attempts;
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    try {
-      Spectra::SymEigsSolver<StandardOp> eigs(sop, k, ncv);
-      if (warm && d.start.allFinite() && d.start.norm() > 0.0) {
-        // y0 = C L^T P x0 = L^{-1} P M x0: the start vector mapped to y, one power step ahead.
-        Eigen::VectorXd y0(n);
-        d.work_a.noalias() = Mr * d.start;
-        chol.solve_part(Cholesky::Part::P, d.work_a.data(), d.work_b.data());
-        chol.solve_part(Cholesky::Part::L, d.work_b.data(), y0.data());
-        eigs.init(y0.data());
-      } else {
-        eigs.init();
-      }
-      const Eigen::Index nconv =
-          eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance);
-      if (eigs.info() == Spectra::CompInfo::Successful && nconv >= k) {
+  return with_ncv_retry(
+      n, k, ncv, options, sigma, "EigenSolver (standard form): Lanczos",
+      [&](int ncv) -> std::variant<Status, Eigen::Index> {
+        Spectra::SymEigsSolver<StandardOp> eigs(sop, k, ncv);
+        if (warm && d.start.allFinite() && d.start.norm() > 0.0) {
+          // y0 = C L^T P x0 = L^{-1} P M x0: the start vector mapped to y, one power step ahead.
+          Eigen::VectorXd y0(n);
+          d.work_a.noalias() = Mr * d.start;
+          chol.solve_part(Cholesky::Part::P, d.work_a.data(), d.work_b.data());
+          chol.solve_part(Cholesky::Part::L, d.work_b.data(), y0.data());
+          eigs.init(y0.data());
+        } else {
+          eigs.init();
+        }
+        const Eigen::Index nconv =
+            eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance);
+        if (eigs.info() != Spectra::CompInfo::Successful || nconv < k) return nconv;
         const Eigen::VectorXd nu = eigs.eigenvalues();
         const Eigen::MatrixXd Y = eigs.eigenvectors();
         out.eigenvalues.resize(k);
@@ -208,25 +245,8 @@ Status EigenSolver::solve_standard(const Cholesky& chol, const SparseMatrix& Mr,
           chol.solve_part(Cholesky::Part::Pt, d.work_a.data(), out.shapes.col(j).data());
           out.shapes.col(j) /= std::sqrt(out.shapes.col(j).dot(Mr * out.shapes.col(j)));
         }
-        out.shift = sigma;
-        out.operations = eigs.num_operations();
-        out.restarts = eigs.num_iterations();
-        if (!out.eigenvalues.allFinite() || !out.shapes.allFinite())
-          return Status::failure(StatusCode::NumericalIssue, "EigenSolver: non-finite result");
-        finish(out);
-        return Status::success();
-      }
-      attempts << (attempt ? "; " : "") << "ncv=" << ncv << " maxit=" << options.max_iterations
-               << " tol=" << options.tolerance << ": " << nconv << " of " << k << " converged";
-    } catch (const std::exception& e) {
-      attempts << (attempt ? "; " : "") << "ncv=" << ncv << ": " << e.what();
-    }
-    if (ncv == n) break;
-    ncv = std::min(n, 2 * ncv);
-  }
-  return Status::failure(StatusCode::NoConvergence,
-                         "EigenSolver (standard form): Lanczos did not converge with sigma=" +
-                             std::to_string(sigma) + " (" + attempts.str() + ")");
+        return accept(eigs, sigma, out);
+      });
 }
 
 bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
@@ -397,40 +417,23 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
     return st;
   }
   MassOp bop(Mr);
-  std::ostringstream attempts;
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    try {
-      Spectra::SymGEigsShiftSolver<ShiftInvertOp, MassOp, Spectra::GEigsMode::ShiftInvert> eigs(
-          op, bop, k, ncv, sigma);
-      if (warm && impl_->start.allFinite() && impl_->start.norm() > 0.0)
-        eigs.init(impl_->start.data());
-      else
-        eigs.init();
-      const Eigen::Index nconv =
-          eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance);
-      if (!op.status().ok()) return op.status();
-      if (eigs.info() == Spectra::CompInfo::Successful && nconv >= k) {
+  return with_ncv_retry(
+      n, k, ncv, options, sigma, "EigenSolver: Lanczos",
+      [&](int ncv) -> std::variant<Status, Eigen::Index> {
+        Spectra::SymGEigsShiftSolver<ShiftInvertOp, MassOp, Spectra::GEigsMode::ShiftInvert> eigs(
+            op, bop, k, ncv, sigma);
+        if (warm && impl_->start.allFinite() && impl_->start.norm() > 0.0)
+          eigs.init(impl_->start.data());
+        else
+          eigs.init();
+        const Eigen::Index nconv =
+            eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance);
+        if (!op.status().ok()) return op.status();
+        if (eigs.info() != Spectra::CompInfo::Successful || nconv < k) return nconv;
         out.eigenvalues = eigs.eigenvalues();
         out.shapes = eigs.eigenvectors();
-        out.shift = sigma;
-        out.operations = eigs.num_operations();
-        out.restarts = eigs.num_iterations();
-        if (!out.eigenvalues.allFinite() || !out.shapes.allFinite())
-          return Status::failure(StatusCode::NumericalIssue, "EigenSolver: non-finite result");
-        finish(out);
-        return Status::success();
-      }
-      attempts << (attempt ? "; " : "") << "ncv=" << ncv << " maxit=" << options.max_iterations
-               << " tol=" << options.tolerance << ": " << nconv << " of " << k << " converged";
-    } catch (const std::exception& e) {
-      attempts << (attempt ? "; " : "") << "ncv=" << ncv << ": " << e.what();
-    }
-    if (ncv == n) break;
-    ncv = std::min(n, 2 * ncv);
-  }
-  return Status::failure(StatusCode::NoConvergence,
-                         "EigenSolver: Lanczos did not converge with sigma=" +
-                             std::to_string(sigma) + " (" + attempts.str() + ")");
+        return accept(eigs, sigma, out);
+      });
 }
 
 Status solve_dense_eigen(const SparseMatrix& Kr, const SparseMatrix& Mr, int num_modes,
