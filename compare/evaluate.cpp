@@ -99,7 +99,9 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
   out.x_mm = x_mm;
   out.y_mm = y_mm;
   const mechanism::Pose pose{x_mm * 1e-3, y_mm * 1e-3, 0.0};
+  const auto t0 = Clock::now();
   out.reason = mechanism::workspace_check(m.lumped.mech, m.lumped_data.mech, pose);
+  out.ik_seconds = seconds_since(t0);
   if (out.reason != mechanism::Reason::Reachable) return out;
   const auto& md = m.lumped_data.mech;
   out.joints = {md.q1, md.q2, md.phi, md.cursor_length};

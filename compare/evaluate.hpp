@@ -58,6 +58,7 @@ struct PoseResult {
   double x_mm = 0, y_mm = 0;
   mechanism::Reason reason = mechanism::Reason::Reachable;
   Joints joints;
+  double ik_seconds = 0;  // inverse kinematics and workspace test, shared by every model
   std::array<std::array<VariantResult, 2>, 2> r;  // [model][variant]
   VariantResult& at(ModelKind m, VariantKind v) {
     return r[static_cast<int>(m)][static_cast<int>(v)];

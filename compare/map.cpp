@@ -19,7 +19,6 @@
 #include "compare/files.hpp"
 #include "compare/progress.hpp"
 #include "compare/table.hpp"
-#include "mechanism/kinematics.hpp"
 
 namespace stiffmap::compare {
 namespace {
@@ -260,8 +259,6 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
 #pragma omp critical(map_failure)
       failure = e.what();
     }
-    mechanism::Model mech(settings.mech);
-    mechanism::Data mdata;
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t k = 0; k < todo.size(); ++k) {
       if (!ev || stop_now()) continue;
@@ -275,15 +272,12 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
           break;
         }
         const double x = o.grid.x_mm[ix], y = o.grid.y_mm[iy];
-        const auto t0 = Clock::now();
-        mechanism::workspace_check(mech, mdata, {x * 1e-3, y * 1e-3, 0.0});
-        const double ik = std::chrono::duration<double>(Clock::now() - t0).count();
         // Warm starts follow the grid line from its first pose, whatever the thread: the
         // results do not depend on the thread count or on where a run was interrupted.
         PoseResult p = ev->evaluate(x, y, previous_reachable);
         previous_reachable = p.reason == mechanism::Reason::Reachable;
         text += result_row(layout, p) + "\n";
-        ttext += timing_row(layout, p, ik) + "\n";
+        ttext += timing_row(layout, p, p.ik_seconds) + "\n";
         progress.add();
         ++poses_done;
         ++computed;
