@@ -11,6 +11,7 @@
 #include "compare/progress.hpp"
 #include "compare/table.hpp"
 #include "mechanism/kinematics.hpp"
+#include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace stiffmap;
@@ -18,12 +19,7 @@ using namespace stiffmap::compare;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path d =
-      fs::temp_directory_path() / ("stiffmap_map_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path scratch(const std::string& name) { return scratch_dir("map", name); }
 
 // A small grid that crosses the workspace boundary, so both reachable and unreachable rows occur.
 MapOptions small(const fs::path& dir, int threads = 1) {

@@ -12,6 +12,7 @@
 #include "compare/files.hpp"
 #include "compare/study.hpp"
 #include "compare/table.hpp"
+#include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace stiffmap;
@@ -19,12 +20,7 @@ using namespace stiffmap::compare;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path d =
-      fs::temp_directory_path() / ("stiffmap_studies_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+fs::path scratch(const std::string& name) { return scratch_dir("studies", name); }
 
 ConvergeOptions small_converge(const fs::path& dir) {
   ConvergeOptions o;
