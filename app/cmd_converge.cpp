@@ -4,8 +4,8 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
-#include "compare/converge.hpp"
-#include "compare/progress.hpp"
+#include "jobs/converge.hpp"
+#include "jobs/progress.hpp"
 
 namespace stiffmap::app {
 namespace {
@@ -34,9 +34,9 @@ double number_or_nan(const nlohmann::json& j) {
 
 }  // namespace
 
-int run_converge(const compare::Config& config, const compare::Settings& settings,
+int run_converge(const io::Config& config, const compare::Settings& settings,
                  const ConvergeArgs& args) {
-  compare::ConvergeOptions o;
+  jobs::ConvergeOptions o;
   try {
     o.grid = compare::make_grid(args.region, 0, args.grid);
     o.elements = parse_elements(args.elements);
@@ -54,9 +54,9 @@ int run_converge(const compare::Config& config, const compare::Settings& setting
   o.threads = args.threads;
   o.min_repeats = args.repeats;
   o.out_dir = args.out;
-  compare::ConvergeOutcome r;
+  jobs::ConvergeOutcome r;
   try {
-    r = compare::run_converge(config, settings, o);
+    r = jobs::run_converge(config, settings, o);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap converge: error: " << e.what() << "\n";
     return kExitBadInput;

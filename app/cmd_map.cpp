@@ -2,7 +2,7 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
-#include "compare/map.hpp"
+#include "jobs/map.hpp"
 
 namespace stiffmap::app {
 namespace {
@@ -45,8 +45,8 @@ compare::Selection parse_selection(const std::string& models, const std::string&
 
 }  // namespace
 
-int run_map(const compare::Config& config, const compare::Settings& settings, const MapArgs& args) {
-  compare::MapOptions o;
+int run_map(const io::Config& config, const compare::Settings& settings, const MapArgs& args) {
+  jobs::MapOptions o;
   try {
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
     o.selection = parse_selection(args.models, args.variants);
@@ -60,9 +60,9 @@ int run_map(const compare::Config& config, const compare::Settings& settings, co
   o.threads = args.threads;
   o.out_dir = args.out;
   o.resume = args.resume;
-  compare::MapOutcome r;
+  jobs::MapOutcome r;
   try {
-    r = compare::run_map(config, settings, o);
+    r = jobs::run_map(config, settings, o);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
     return kExitBadInput;

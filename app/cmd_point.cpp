@@ -2,21 +2,20 @@
 #include <iostream>
 
 #include "app/commands.hpp"
-#include "compare/point_report.hpp"
+#include "io/point_report.hpp"
 
 namespace stiffmap::app {
 
-int run_point(const compare::Config&, const compare::Settings& settings, const PointArgs& args) {
+int run_point(const io::Config&, const compare::Settings& settings, const PointArgs& args) {
   if (!std::isfinite(args.x_mm) || !std::isfinite(args.y_mm)) {
     std::cerr << "stiffmap point: error: the pose must be two finite numbers in mm\n";
     return kExitBadInput;
   }
-  const compare::PoseResult r =
-      compare::evaluate_point(settings, args.x_mm * 1e-3, args.y_mm * 1e-3);
+  const compare::PoseResult r = io::evaluate_point(settings, args.x_mm * 1e-3, args.y_mm * 1e-3);
   if (args.json)
-    std::cout << compare::point_json(settings, r).dump(1) << "\n";
+    std::cout << io::point_json(settings, r).dump(1) << "\n";
   else
-    std::cout << compare::point_text(settings, r);
+    std::cout << io::point_text(settings, r);
   return r.reason == mechanism::Reason::Reachable ? kExitOk : kExitUnreachable;
 }
 

@@ -3,7 +3,7 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
-#include "compare/figures.hpp"
+#include "plots/map_figures.hpp"
 
 namespace stiffmap::app {
 namespace {
@@ -27,7 +27,7 @@ std::pair<double, double> range(const std::string& s, const std::string& option)
 }  // namespace
 
 int run_render(const RenderArgs& a) {
-  compare::FigureOptions o;
+  plots::FigureOptions o;
   try {
     if (a.width < 200 || a.height < 150)
       throw std::invalid_argument("--width/--height: at least 200 x 150 pixels");
@@ -46,7 +46,7 @@ int run_render(const RenderArgs& a) {
     std::cerr << "stiffmap render: error: " << e.what() << "\n";
     return kExitBadInput;
   }
-  const auto written = compare::write_map_figures(a.dir, o);
+  const auto written = plots::write_map_figures(a.dir, o);
   for (const auto& f : written) std::cout << f << "\n";
   return kExitOk;
 }

@@ -4,16 +4,16 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
-#include "compare/study.hpp"
-#include "compare/table.hpp"
+#include "io/table.hpp"
+#include "jobs/study.hpp"
 
 namespace stiffmap::app {
 
-int run_study(const compare::Config& config, const compare::Settings&, const StudyArgs& args) {
-  compare::StudyOptions o;
+int run_study(const io::Config& config, const compare::Settings&, const StudyArgs& args) {
+  jobs::StudyOptions o;
   try {
     o.key = args.param;
-    o.values = compare::study_values(config, args.param, args.values, args.scale);
+    o.values = jobs::study_values(config, args.param, args.values, args.scale);
     o.scaled = !args.scale.empty();
     if (args.grid.empty() && !(args.step_mm > 0))
       throw std::invalid_argument("--step " + std::to_string(args.step_mm) +
@@ -22,7 +22,7 @@ int run_study(const compare::Config& config, const compare::Settings&, const Stu
     if (args.threads < 0)
       throw std::invalid_argument("--threads " + std::to_string(args.threads) +
                                   ": must be 0 (all cores) or more");
-  } catch (const compare::ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     std::cerr << "stiffmap study: error: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::invalid_argument& e) {
@@ -30,11 +30,11 @@ int run_study(const compare::Config& config, const compare::Settings&, const Stu
     return kExitBadInput;
   }
   o.grid_spec = "--region " + args.region +
-                (args.grid.empty() ? " --step " + compare::format_double(args.step_mm) + " mm"
+                (args.grid.empty() ? " --step " + io::format_double(args.step_mm) + " mm"
                                    : " --grid " + args.grid);
   o.threads = args.threads;
   o.out_dir = args.out;
-  const compare::StudyOutcome r = compare::run_study(config, o);
+  const jobs::StudyOutcome r = jobs::run_study(config, o);
   if (!r.complete) {
     std::cerr << "stiffmap study: interrupted: " << r.values_done << " of " << r.values
               << " values finished and written to " << args.out

@@ -1,7 +1,7 @@
 #pragma once
 #include <string>
 
-#include "compare/config.hpp"
+#include "io/config.hpp"
 
 namespace stiffmap::app {
 
@@ -59,21 +59,19 @@ struct StudyArgs {
 };
 
 // `stiffmap converge`: FE mesh convergence and cost against the lumped model.
-int run_converge(const compare::Config& config, const compare::Settings& settings,
+int run_converge(const io::Config& config, const compare::Settings& settings,
                  const ConvergeArgs& args);
 
 // `stiffmap study`: one configuration key swept, the map's error statistics per value.
-int run_study(const compare::Config& config, const compare::Settings& settings,
-              const StudyArgs& args);
+int run_study(const io::Config& config, const compare::Settings& settings, const StudyArgs& args);
 
 // `stiffmap render DIR`: redraw the figures of a map folder.
 int run_render(const RenderArgs& args);
 
 // `stiffmap map`: the main job.
-int run_map(const compare::Config& config, const compare::Settings& settings, const MapArgs& args);
+int run_map(const io::Config& config, const compare::Settings& settings, const MapArgs& args);
 
 // `stiffmap point X_MM Y_MM`: the pose, its joints and the results of both models.
-int run_point(const compare::Config& config, const compare::Settings& settings,
-              const PointArgs& args);
+int run_point(const io::Config& config, const compare::Settings& settings, const PointArgs& args);
 
 }  // namespace stiffmap::app

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "app/commands.hpp"
-#include "compare/config.hpp"
+#include "io/config.hpp"
 
 namespace {
 
@@ -141,13 +141,13 @@ int main(int argc, char** argv) {
     return app::kExitBadInput;
   }
 
-  compare::Config config = compare::Config::defaults();
+  io::Config config = io::Config::defaults();
   compare::Settings settings;
   try {
     if (!config_file.empty()) config.load_file(config_file);
     for (const auto& s : sets) config.set(s);
-    settings = compare::settings(config);
-  } catch (const compare::ConfigError& e) {
+    settings = io::settings(config);
+  } catch (const io::ConfigError& e) {
     std::cerr << "stiffmap: error: " << e.what() << "\n";
     return app::kExitBadInput;
   }

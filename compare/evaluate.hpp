@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "compare/config.hpp"
+#include "compare/settings.hpp"
 #include "mechanism/reason.hpp"
 
 namespace stiffmap::compare {

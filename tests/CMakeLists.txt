@@ -1,16 +1,16 @@
 # One GoogleTest executable per module, from the .cpp files of tests/<module>/.
-foreach(module fem mechanism lumped mesh output compare app)
+foreach(module fem mechanism lumped mesh output compare io plots jobs app)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(sources)
     add_executable(test_${module} ${sources})
     set(lib ${module})
     if(module STREQUAL "app")
-      set(lib compare)
+      set(lib jobs)
     endif()
     target_link_libraries(test_${module} PRIVATE ${lib} GTest::gtest_main stiffmap_warnings)
     target_compile_definitions(test_${module} PRIVATE
       STIFFMAP_BINARY="$<TARGET_FILE:stiffmap>" STIFFMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    if(module STREQUAL "app" OR module STREQUAL "compare")
+    if(module STREQUAL "app" OR module STREQUAL "jobs")
       add_dependencies(test_${module} stiffmap)  # these tests run the executable too
     endif()
     gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -112,7 +112,8 @@ void check(const fs::path& produced, const std::string& golden_name, bool json) 
 }
 
 fs::path scratch(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("stiffmap_golden_" + name + "_" + std::to_string(::getpid()));
+  auto d =
+      fs::temp_directory_path() / ("stiffmap_golden_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }

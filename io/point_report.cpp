@@ -1,4 +1,4 @@
-#include "compare/point_report.hpp"
+#include "io/point_report.hpp"
 
 #include <Eigen/LU>
 #include <cmath>
@@ -7,7 +7,8 @@
 
 #include "mechanism/kinematics.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::io {
+using namespace stiffmap::compare;
 namespace {
 
 constexpr double kDeg = 180 / std::numbers::pi;
@@ -207,4 +208,4 @@ std::string point_text(const Settings& settings, const PoseResult& p) {
   return s;
 }
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::io

@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "compare/config.hpp"
 #include "compare/grid.hpp"
+#include "io/config.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::jobs {
 
 struct StudyValue {
   std::string text;       // as given to Config::set
@@ -21,14 +21,14 @@ struct StudyValue {
 // value is applied and checked here, so that a bad one fails before anything runs. Throws
 // ConfigError (unknown key, with the nearest valid one; a value the key rejects) or
 // std::invalid_argument (malformed --values/--scale), naming the option and the fix.
-std::vector<StudyValue> study_values(const Config& config, const std::string& key,
+std::vector<StudyValue> study_values(const io::Config& config, const std::string& key,
                                      const std::string& values, const std::string& scale);
 
 struct StudyOptions {
   std::string key;
   std::vector<StudyValue> values;
   bool scaled = false;  // --scale: the figure's x axis is logarithmic
-  Grid grid;
+  compare::Grid grid;
   std::string grid_spec;
   int threads = 0;  // 0 = all cores
   std::string out_dir = "results/study";
@@ -48,10 +48,10 @@ struct StudyOutcome {
   std::vector<std::string> files;
 };
 
-StudyOutcome run_study(const Config& config, const StudyOptions& options);
+StudyOutcome run_study(const io::Config& config, const StudyOptions& options);
 
 // One value's metrics from its map folder's map.csv and summary.json (see docs/studies.md).
 nlohmann::json study_metrics(const std::string& map_csv, const nlohmann::json& map_summary,
                              int fe_modes);
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::jobs

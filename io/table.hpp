@@ -5,10 +5,10 @@
 
 #include "compare/evaluate.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::io {
 
 struct TableLayout {
-  Selection selection;
+  compare::Selection selection;
   int fe_modes = 6;
   double error_length = 0.16;  // m: rotations enter the deflection-error norm as L5 * dtheta
 };
@@ -17,8 +17,8 @@ struct TableLayout {
 // interruption; per-pose costs go to timings.csv.
 std::vector<std::string> result_columns(const TableLayout& layout);
 std::vector<std::string> timing_columns(const TableLayout& layout);
-std::string result_row(const TableLayout& layout, const PoseResult& p);
-std::string timing_row(const TableLayout& layout, const PoseResult& p, double ik_seconds);
+std::string result_row(const TableLayout& layout, const compare::PoseResult& p);
+std::string timing_row(const TableLayout& layout, const compare::PoseResult& p, double ik_seconds);
 
 std::string csv_header(const std::vector<std::string>& columns);
 
@@ -34,4 +34,4 @@ struct CsvTable {
 };
 CsvTable parse_csv(const std::string& text);
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::io

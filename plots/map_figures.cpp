@@ -1,4 +1,4 @@
-#include "compare/figures.hpp"
+#include "plots/map_figures.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -6,14 +6,16 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "compare/config.hpp"
 #include "compare/evaluate.hpp"
-#include "compare/files.hpp"
-#include "compare/table.hpp"
+#include "io/config.hpp"
+#include "io/files.hpp"
+#include "io/table.hpp"
 #include "mechanism/kinematics.hpp"
 #include "output/figure.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::plots {
+using namespace stiffmap::compare;
+using namespace stiffmap::io;
 namespace {
 
 namespace fs = std::filesystem;
@@ -419,4 +421,4 @@ std::vector<std::string> write_map_figures(const std::string& dir, const FigureO
   return written;
 }
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::plots

@@ -6,13 +6,13 @@
 #include <string>
 #include <vector>
 
-#include "compare/config.hpp"
 #include "compare/grid.hpp"
+#include "io/config.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::jobs {
 
 struct ConvergeOptions {
-  Grid grid;
+  compare::Grid grid;
   std::string grid_spec;  // as the user gave it, for the summary
   std::vector<int> elements{1,  2,  4, 8,
                             16, 32, 64};  // per link, increasing; the last is the reference
@@ -38,14 +38,10 @@ struct ConvergeOutcome {
 };
 
 // Throws std::invalid_argument for bad options (elements not increasing, < 1, fewer than 2).
-ConvergeOutcome run_converge(const Config& config, const Settings& settings,
+ConvergeOutcome run_converge(const io::Config& config, const compare::Settings& settings,
                              const ConvergeOptions& options);
 
 // Statistics of convergence.csv per mesh, and the observed orders, as summary.json reports them.
 nlohmann::json summarize_convergence(const std::string& csv);
 
-// convergence.png and cost_accuracy.png from a summary; returns the files written.
-std::vector<std::string> write_convergence_figures(const std::string& dir,
-                                                   const nlohmann::json& summary);
-
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::jobs

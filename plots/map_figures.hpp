@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-namespace stiffmap::compare {
+namespace stiffmap::plots {
 
 struct FigureOptions {
   int width = 1600, height = 1200;    // pixels
@@ -21,4 +21,4 @@ struct FigureOptions {
 // std::runtime_error when map.csv or summary.json is missing or unreadable.
 std::vector<std::string> write_map_figures(const std::string& dir, const FigureOptions& options);
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::plots

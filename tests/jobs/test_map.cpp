@@ -5,17 +5,20 @@
 #include <csignal>
 #include <filesystem>
 
-#include "compare/figures.hpp"
-#include "compare/files.hpp"
-#include "compare/map.hpp"
-#include "compare/progress.hpp"
-#include "compare/table.hpp"
+#include "plots/map_figures.hpp"
+#include "io/files.hpp"
+#include "jobs/map.hpp"
+#include "jobs/progress.hpp"
+#include "io/table.hpp"
 #include "mechanism/kinematics.hpp"
 #include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace stiffmap;
 using namespace stiffmap::compare;
+using namespace stiffmap::io;
+using namespace stiffmap::jobs;
+using namespace stiffmap::plots;
 
 namespace {
 

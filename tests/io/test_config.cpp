@@ -4,11 +4,11 @@
 #include <limits>
 #include <string>
 
-#include "compare/config.hpp"
+#include "io/config.hpp"
 
-using stiffmap::compare::Config;
-using stiffmap::compare::ConfigError;
-using stiffmap::compare::settings;
+using stiffmap::io::Config;
+using stiffmap::io::ConfigError;
+using stiffmap::io::settings;
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "compare/config.hpp"
+#include "io/config.hpp"
 
 #include <toml++/toml.h>
 
@@ -13,7 +13,8 @@
 #include "mechanism/kinematics.hpp"
 #include "mechanism/model.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::io {
+using namespace stiffmap::compare;
 namespace {
 
 enum class Check {
@@ -506,4 +507,4 @@ Settings settings(const Config& config) {
   return s;
 }
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::io

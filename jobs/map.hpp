@@ -6,16 +6,16 @@
 #include <string>
 #include <vector>
 
-#include "compare/config.hpp"
 #include "compare/evaluate.hpp"
 #include "compare/grid.hpp"
+#include "io/config.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::jobs {
 
 struct MapOptions {
-  Grid grid;
+  compare::Grid grid;
   std::string grid_spec;  // as the user gave it (region, step or grid), for the summary
-  Selection selection;
+  compare::Selection selection;
   int threads = 0;  // 0 = all cores
   std::string out_dir = "results";
   bool resume = false;
@@ -37,7 +37,8 @@ struct MapOutcome {
 };
 
 // Throws std::invalid_argument for a --resume that does not match the folder's results.
-MapOutcome run_map(const Config& config, const Settings& settings, const MapOptions& options);
+MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
+                   const MapOptions& options);
 
 // Statistics of map.csv's error columns and timing medians, as summary.json reports them.
 nlohmann::json summarize(const std::string& map_csv, const std::string& timings_csv);
@@ -45,4 +46,4 @@ nlohmann::json summarize(const std::string& map_csv, const std::string& timings_
 // Software versions and the machine, for the summary.
 nlohmann::json environment(int threads);
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::jobs

@@ -1,10 +1,11 @@
-#include "compare/table.hpp"
+#include "io/table.hpp"
 
 #include <charconv>
 #include <cmath>
 #include <limits>
 
-namespace stiffmap::compare {
+namespace stiffmap::io {
+using namespace stiffmap::compare;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -263,4 +264,4 @@ CsvTable parse_csv(const std::string& text) {
   return t;
 }
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::io

@@ -5,7 +5,7 @@
 #include <mutex>
 #include <string>
 
-namespace stiffmap::compare {
+namespace stiffmap::jobs {
 
 // Progress on stderr: a bar with rate and ETA redrawn in place on a terminal, a plain line
 // every few seconds otherwise. Thread-safe; add() is cheap when nothing is due.
@@ -41,4 +41,4 @@ class InterruptGuard {
   static void reset();
 };
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::jobs

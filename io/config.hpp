@@ -8,11 +8,11 @@
 #include <variant>
 #include <vector>
 
-#include "lumped/options.hpp"
-#include "mechanism/params.hpp"
-#include "mesh/options.hpp"
+#include "compare/settings.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::io {
+
+using compare::Settings;
 
 // A rejected configuration: the message names the key, the value given and what is allowed.
 struct ConfigError : std::runtime_error {
@@ -49,15 +49,8 @@ class Config {
   std::map<std::string, Value> values_;
 };
 
-// Everything a computation needs, in SI.
-struct Settings {
-  mechanism::Params mech;
-  lumped::Options lumped;
-  mesh::Options fe;
-};
-
 // Converts to SI and checks what single keys cannot: throws ConfigError (e.g. a geometry
 // that cannot close anywhere).
 Settings settings(const Config& config);
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::io

@@ -7,16 +7,19 @@
 #include <filesystem>
 #include <map>
 
-#include "compare/converge.hpp"
+#include "jobs/converge.hpp"
 #include "compare/evaluate.hpp"
-#include "compare/files.hpp"
-#include "compare/study.hpp"
-#include "compare/table.hpp"
+#include "io/files.hpp"
+#include "jobs/study.hpp"
+#include "io/table.hpp"
 #include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace stiffmap;
 using namespace stiffmap::compare;
+using namespace stiffmap::io;
+using namespace stiffmap::jobs;
+
 
 namespace {
 

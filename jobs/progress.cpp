@@ -1,11 +1,11 @@
-#include "compare/progress.hpp"
+#include "jobs/progress.hpp"
 
 #include <unistd.h>
 
 #include <csignal>
 #include <string>
 
-namespace stiffmap::compare {
+namespace stiffmap::jobs {
 namespace {
 
 volatile std::sig_atomic_t g_signal = 0;
@@ -100,4 +100,4 @@ bool InterruptGuard::requested() { return g_signal != 0; }
 int InterruptGuard::signal_number() { return g_signal; }
 void InterruptGuard::reset() { g_signal = 0; }
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::jobs

@@ -1,7 +1,7 @@
 #pragma once
 #include <string>
 
-namespace stiffmap::compare {
+namespace stiffmap::io {
 
 // Writes `content` to `path` whole or not at all: a temporary file in the same folder,
 // flushed, then renamed over `path`. Throws std::runtime_error naming the path.
@@ -9,4 +9,4 @@ void write_file_atomically(const std::string& path, const std::string& content);
 
 std::string read_file(const std::string& path);
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::io

@@ -1,4 +1,4 @@
-#include "compare/map.hpp"
+#include "jobs/map.hpp"
 
 #include <Spectra/Util/Version.h>
 #include <omp.h>
@@ -15,12 +15,14 @@
 #include <limits>
 #include <stdexcept>
 
-#include "compare/figures.hpp"
-#include "compare/files.hpp"
-#include "compare/progress.hpp"
-#include "compare/table.hpp"
+#include "io/files.hpp"
+#include "io/table.hpp"
+#include "jobs/progress.hpp"
+#include "plots/map_figures.hpp"
 
-namespace stiffmap::compare {
+namespace stiffmap::jobs {
+using namespace stiffmap::compare;
+using namespace stiffmap::io;
 namespace {
 
 namespace fs = std::filesystem;
@@ -325,11 +327,11 @@ MapOutcome run_map(const Config& config, const Settings& settings, const MapOpti
   write_file_atomically((dir / "timings.csv").string(), tcsv);
   write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
   if (out.complete && o.figures) {
-    FigureOptions fo;
-    out.figures = write_map_figures(dir.string(), fo);
+    plots::FigureOptions fo;
+    out.figures = plots::write_map_figures(dir.string(), fo);
   }
   out.summary = std::move(summary);
   return out;
 }
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::jobs

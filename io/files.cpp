@@ -1,4 +1,4 @@
-#include "compare/files.hpp"
+#include "io/files.hpp"
 
 #include <unistd.h>
 
@@ -10,7 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace stiffmap::compare {
+namespace stiffmap::io {
 
 void write_file_atomically(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
@@ -47,4 +47,4 @@ std::string read_file(const std::string& path) {
   return s.str();
 }
 
-}  // namespace stiffmap::compare
+}  // namespace stiffmap::io
