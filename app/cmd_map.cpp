@@ -2,6 +2,7 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
+#include "io/columns.hpp"
 #include "jobs/map.hpp"
 
 namespace stiffmap::app {
@@ -60,10 +61,14 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
   o.threads = args.threads;
   o.out_dir = args.out;
   o.resume = args.resume;
+  o.figures = !args.no_figures;
   jobs::MapOutcome r;
   try {
     r = jobs::run_map(config, settings, o);
   } catch (const std::invalid_argument& e) {
+    std::cerr << "stiffmap map: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const io::ReadError& e) {
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
     return kExitBadInput;
   }

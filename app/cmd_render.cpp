@@ -1,8 +1,10 @@
+#include <algorithm>
 #include <charconv>
 #include <iostream>
 #include <stdexcept>
 
 #include "app/commands.hpp"
+#include "io/map_folder.hpp"
 #include "plots/map_figures.hpp"
 
 namespace stiffmap::app {
@@ -46,7 +48,21 @@ int run_render(const RenderArgs& a) {
     std::cerr << "stiffmap render: error: " << e.what() << "\n";
     return kExitBadInput;
   }
-  const auto written = plots::write_map_figures(a.dir, o);
+  io::MapFolder folder;
+  try {
+    folder = io::read_map_folder(a.dir);
+  } catch (const std::exception& e) {
+    std::cerr << "stiffmap render: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  if (!folder.map.complete()) {
+    std::cerr << "stiffmap render: error: " << a.dir << "/map.csv holds "
+              << std::count(folder.map.line_done.begin(), folder.map.line_done.end(), 1) << " of "
+              << folder.map.line_done.size()
+              << " grid lines: finish it with `stiffmap map --resume` first\n";
+    return kExitBadInput;
+  }
+  const auto written = plots::write_map_figures(a.dir, folder.map, o);
   for (const auto& f : written) std::cout << f << "\n";
   return kExitOk;
 }

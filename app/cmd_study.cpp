@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
-#include "io/table.hpp"
+#include "io/csv.hpp"
 #include "jobs/study.hpp"
 
 namespace stiffmap::app {

@@ -27,6 +27,7 @@ struct MapArgs {
   std::string out = "results";
   int threads = 0;  // 0 = all cores
   bool resume = false;
+  bool no_figures = false;
 };
 
 struct RenderArgs {

@@ -71,6 +71,8 @@ int main(int argc, char** argv) {
   map_cmd->add_option("--threads", map.threads, "worker threads (0 = all cores)")
       ->capture_default_str();
   map_cmd->add_flag("--resume", map.resume, "continue an interrupted map in --out");
+  map_cmd->add_flag("--no-figures", map.no_figures,
+                    "write map.csv, timings.csv and summary.json only (timing runs)");
   app::ConvergeArgs converge;
   auto* converge_cmd = cli.add_subcommand(
       "converge",

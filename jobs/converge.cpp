@@ -12,11 +12,13 @@
 #include <memory>
 #include <stdexcept>
 
+#include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
+#include "compare/stats.hpp"
+#include "io/csv.hpp"
 #include "io/files.hpp"
-#include "io/table.hpp"
-#include "jobs/map.hpp"
-#include "jobs/progress.hpp"
+#include "io/summary.hpp"
+#include "jobs/runner.hpp"
 #include "plots/convergence_figures.hpp"
 
 namespace stiffmap::jobs {
@@ -32,37 +34,6 @@ const char* const kStages[] = {"mesh", "assemble", "factor", "static", "eigen"};
 
 // Errors below this are round-off of the solves, not discretisation: orders are not read there.
 constexpr double kRoundOffFloor = 1e-10;
-
-double median(std::vector<double> v) {
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const std::size_t h = v.size() / 2;
-  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
-}
-
-nlohmann::json json_number(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-// The FE frequency paired with lumped mode i; NaN when unpaired.
-double paired(const VariantResult& fe, int i) {
-  if (!fe.computed || i >= static_cast<int>(fe.matched_to_lumped.size())) return kNaN;
-  const int j = fe.matched_to_lumped[i];
-  return j >= 0 && j < static_cast<int>(fe.frequencies_hz.size()) ? fe.frequencies_hz[j] : kNaN;
-}
-
-// Compliance difference in the Frobenius norm, rotations scaled by L so that every entry is m/N.
-double compliance_rel(const VariantResult& a, const VariantResult& ref, VariantKind v, double L) {
-  if (!a.computed || !ref.computed) return kNaN;
-  const int n = pose_dofs(v);
-  Eigen::Vector3d d(1, 1, L);
-  const Eigen::MatrixXd D = d.head(n).asDiagonal();
-  const Eigen::MatrixXd ca = D * a.compliance.topLeftCorner(n, n) * D;
-  const Eigen::MatrixXd cr = D * ref.compliance.topLeftCorner(n, n) * D;
-  const double den = cr.norm();
-  return den > 0 ? (ca - cr).norm() / den : kNaN;
-}
 
 std::vector<std::string> columns() {
   std::vector<std::string> c = {"x_mm", "y_mm", "reachable", "elements_per_link"};
@@ -141,14 +112,15 @@ std::string row(const Measured& m, const Measured& ref, int elements, double L) 
     const auto& lu = p.at(ModelKind::Lumped, v);
     const int nl = pose_dofs(v);
     cell(r, fe.computed ? fe.dofs : kNaN);
-    for (int i = 0; i < nl; ++i) cell(r, paired(fe, i));
+    for (int i = 0; i < nl; ++i) cell(r, paired_frequency(fe, i));
     cell(r, fe.computed && !fe.frequencies_hz.empty() ? fe.frequencies_hz[0] : kNaN);
-    for (int i = 0; i < nl; ++i) cell(r, relative(paired(fe, i), paired(fe_ref, i)));
-    cell(r, compliance_rel(fe, fe_ref, v, L));
+    for (int i = 0; i < nl; ++i)
+      cell(r, relative(paired_frequency(fe, i), paired_frequency(fe_ref, i)));
+    cell(r, compliance_difference(fe, fe_ref, v, L));
     for (int i = 0; i < nl; ++i) cell(r, lu.computed ? lu.frequencies_hz[i] : kNaN);
     for (int i = 0; i < nl; ++i)
-      cell(r, lu.computed ? relative(lu.frequencies_hz[i], paired(fe, i)) : kNaN);
-    cell(r, compliance_rel(lu, fe, v, L));
+      cell(r, lu.computed ? relative(lu.frequencies_hz[i], paired_frequency(fe, i)) : kNaN);
+    cell(r, compliance_difference(lu, fe, v, L));
     cell(r, m.fe_seconds[vi] * 1e6);
     for (int k = 0; k < 5; ++k) cell(r, m.stage_seconds[vi][k] * 1e6);
     cell(r, reachable ? m.repeats : kNaN);
@@ -305,59 +277,39 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
   const auto t_start = Clock::now();
   const std::size_t np = o.grid.size(), nm = o.elements.size();
   const double L = settings.mech.link[5].length;
-  const int threads = o.threads > 0 ? o.threads : omp_get_num_procs();
+  const int threads = threads_for(o.threads);
   std::vector<std::string> text(np);
   std::vector<char> done(np, 0);
-  std::string failure;
 
-  Progress progress(np * nm, "stiffmap converge", o.progress ? stderr : nullptr);
-  InterruptGuard guard;
-  std::atomic<std::size_t> poses_done{0};
-  std::atomic<bool> stopped{false};
-  auto stop_now = [&] {
-    if (o.stop && !stopped && o.stop(poses_done.load())) stopped = true;
-    return stopped || InterruptGuard::requested();
-  };
-
-#pragma omp parallel num_threads(threads)
-  {
+  RunOptions ro;
+  ro.threads = threads;
+  ro.progress = o.progress;
+  ro.what = "stiffmap converge";
+  if (o.stop) ro.stop = [&](std::size_t meshes_done) { return o.stop(meshes_done / nm); };
+  const auto make = [&] {
     std::vector<Evaluator> ev;
-    try {
-      for (int n : o.elements) {
-        Settings s = settings;
-        s.fe.elements_per_link = n;
-        s.fe.element_length = 0;  // the mesh is set by elements per link alone here
-        ev.emplace_back(s, Selection{});
-      }
-    } catch (const std::exception& e) {
-#pragma omp critical(converge_failure)
-      failure = e.what();
-      ev.clear();
+    for (int n : o.elements) {
+      Settings s = settings;
+      s.fe.elements_per_link = n;
+      s.fe.element_length = 0;  // the mesh is set by elements per link alone here
+      ev.emplace_back(s, Selection{});
     }
-#pragma omp for schedule(dynamic, 1)
-    for (std::size_t k = 0; k < np; ++k) {
-      if (ev.empty() || stop_now()) continue;
-      std::vector<Measured> m;
-      m.reserve(nm);
-      bool whole = true;
-      for (std::size_t j = 0; j < nm; ++j) {
-        if (stop_now()) {
-          whole = false;
-          break;
+    return ev;
+  };
+  const RunStats stats = run_units<std::vector<Evaluator>>(
+      np, nm, done, ro, make, [&](std::vector<Evaluator>& ev, std::size_t k, StepContext& step) {
+        std::vector<Measured> m;
+        m.reserve(nm);
+        for (std::size_t j = 0; j < nm; ++j) {
+          if (!step.proceed()) return false;
+          m.push_back(measure(ev[j], o.grid.x(k), o.grid.y(k), o));
+          step.stepped();
         }
-        m.push_back(measure(ev[j], o.grid.x(k), o.grid.y(k), o));
-        progress.add();
-      }
-      if (!whole) continue;
-      std::string t;
-      for (std::size_t j = 0; j < nm; ++j) t += row(m[j], m.back(), o.elements[j], L) + "\n";
-      text[k] = std::move(t);
-      done[k] = 1;
-      ++poses_done;
-    }
-  }
-  progress.finish();
-  if (!failure.empty()) throw std::runtime_error(failure);
+        std::string t;
+        for (std::size_t j = 0; j < nm; ++j) t += row(m[j], m.back(), o.elements[j], L) + "\n";
+        text[k] = std::move(t);
+        return true;
+      });
 
   std::string csv = csv_header(columns()) + "\n";
   ConvergeOutcome out;
@@ -368,7 +320,7 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
       ++out.poses_done;
     }
   out.complete = out.poses_done == np;
-  out.interrupted = stopped || InterruptGuard::requested();
+  out.interrupted = stats.interrupted;
   out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
 
   nlohmann::json s = summarize_convergence(csv);

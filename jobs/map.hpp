@@ -1,13 +1,13 @@
 #pragma once
-// `stiffmap map`: every pose of a grid through the selected models and variants, in parallel,
-// into map.csv, timings.csv and summary.json (and the figures), resumable after an interrupt.
+// `stiffmap map`: every pose of a grid through the selected models and variants, on the grid
+// runner, into map.csv, timings.csv and summary.json (and the figures), resumable after an
+// interrupt.
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "compare/evaluate.hpp"
-#include "compare/grid.hpp"
+#include "compare/map_result.hpp"
 #include "io/config.hpp"
 
 namespace stiffmap::jobs {
@@ -34,16 +34,12 @@ struct MapOutcome {
   double seconds = 0;
   nlohmann::json summary;
   std::vector<std::string> figures;  // files written
+  compare::MapResult map;            // every record, typed
 };
 
-// Throws std::invalid_argument for a --resume that does not match the folder's results.
+// Throws std::invalid_argument for a --resume that does not match the folder's results, and
+// io::ReadError for damaged files in it.
 MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
                    const MapOptions& options);
-
-// Statistics of map.csv's error columns and timing medians, as summary.json reports them.
-nlohmann::json summarize(const std::string& map_csv, const std::string& timings_csv);
-
-// Software versions and the machine, for the summary.
-nlohmann::json environment(int threads);
 
 }  // namespace stiffmap::jobs

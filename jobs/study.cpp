@@ -12,8 +12,11 @@
 #include <set>
 #include <stdexcept>
 
+#include "compare/errors.hpp"
+#include "compare/stats.hpp"
+#include "io/csv.hpp"
 #include "io/files.hpp"
-#include "io/table.hpp"
+#include "io/summary.hpp"
 #include "jobs/map.hpp"
 #include "jobs/progress.hpp"
 #include "plots/study_figure.hpp"
@@ -43,18 +46,6 @@ std::vector<std::string> split(const std::string& text, char sep) {
     a = b + 1;
   }
   return out;
-}
-
-nlohmann::json json_number(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-double median(std::vector<double> v) {
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const std::size_t h = v.size() / 2;
-  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
 }
 
 // The metrics, in study.csv's column order; the names carry the units.
@@ -176,62 +167,62 @@ std::vector<StudyValue> study_values(const Config& config, const std::string& ke
   return out;
 }
 
-nlohmann::json study_metrics(const std::string& map_csv, const nlohmann::json& map_summary,
-                             int fe_modes) {
-  const CsvTable t = parse_csv(map_csv);
+nlohmann::json study_metrics(const MapResult& map, const nlohmann::json& timing_us) {
   nlohmann::json m;
-  const int creach = t.column("reachable");
   std::size_t reachable = 0;
-  for (std::size_t r = 0; r < t.rows.size(); ++r) reachable += t.number(r, creach) == 1;
-  m["poses"] = t.rows.size();
+  for (const auto& p : map.poses) reachable += p.reason == mechanism::Reason::Reachable;
+  m["poses"] = map.poses.size();
   m["reachable"] = reachable;
-  for (const char* v : kVariants) {
-    const std::string p = v;
-    for (const char* q : {"f1", "f2", "deflection"}) {
-      const int c = t.column("err_" + p + "_" + q + "_rel");
-      double mx = kNaN, sum = 0, sum2 = 0;
-      std::size_t n = 0;
-      for (std::size_t r = 0; c >= 0 && r < t.rows.size(); ++r) {
-        const double e = std::abs(t.number(r, c));
-        if (!std::isfinite(e)) continue;
-        mx = n ? std::max(mx, e) : e;
-        sum += e;
-        sum2 += e * e;
-        ++n;
-      }
-      const std::string e = "err_" + p + "_" + q + "_";
-      m[e + "max_abs_rel"] = json_number(mx);
-      m[e + "mean_abs_rel"] = json_number(n ? sum / n : kNaN);
-      m[e + "rms_rel"] = json_number(n ? std::sqrt(sum2 / n) : kNaN);
+  const double L = map.error_length();
+  const int fe_modes = map.settings.fe.modes;
+  for (const VariantKind v : {VariantKind::Passive, VariantKind::NoPassive}) {
+    const std::string p = compare::name(v);
+    const std::function<double(const PoseResult&)> errors[3] = {
+        [v](const PoseResult& r) { return frequency_error(r, v, 0); },
+        [v](const PoseResult& r) { return frequency_error(r, v, 1); },
+        [v, L](const PoseResult& r) { return deflection_errors(r, v, L).norm; }};
+    const char* quantities[3] = {"f1", "f2", "deflection"};
+    for (int q = 0; q < 3; ++q) {
+      Accumulator a;
+      for (std::size_t k = 0; k < map.poses.size(); ++k)
+        a.add(std::abs(errors[q](map.poses[k])), k);
+      const std::string e = "err_" + p + "_" + quantities[q] + "_";
+      m[e + "max_abs_rel"] = json_number(a.count ? a.max_abs : kNaN);
+      m[e + "mean_abs_rel"] = json_number(a.mean());
+      m[e + "rms_rel"] = json_number(a.rms());
     }
     // Local modes: FE modes paired with no lumped mode.
-    const int lumped_modes = p == "passive" ? 3 : 2;
+    const int lumped_modes = pose_dofs(v);
     std::size_t fe_poses = 0, paired_poses = 0, local_first = 0, not_lowest = 0, unpaired = 0,
                 ratio_poses = 0;
     double min_ratio = kNaN;
     std::vector<double> fe_f1, lu_f1;
-    for (std::size_t r = 0; r < t.rows.size(); ++r) {
-      if (!std::isfinite(t.number(r, t.column("fe_" + p + "_f1_hz")))) continue;  // no FE here
+    for (const auto& pose : map.poses) {
+      const VariantResult& fe = pose.at(ModelKind::Fe, v);
+      const VariantResult& lu = pose.at(ModelKind::Lumped, v);
+      const auto frequency = [&fe](int j) {  // FE mode j, 1-based
+        return j >= 1 && j <= static_cast<int>(fe.frequencies_hz.size()) ? fe.frequencies_hz[j - 1]
+                                                                         : kNaN;
+      };
+      if (!fe.computed || !std::isfinite(frequency(1))) continue;  // no FE here
       ++fe_poses;
-      lu_f1.push_back(t.number(r, t.column("lumped_" + p + "_f1_hz")));
+      lu_f1.push_back(lu.computed && !lu.frequencies_hz.empty() ? lu.frequencies_hz[0] : kNaN);
       std::set<int> matched;
-      for (int i = 1; i <= lumped_modes; ++i) {
-        const double mi = t.number(r, t.column("fe_" + p + "_match" + std::to_string(i)));
-        if (mi >= 1) matched.insert(static_cast<int>(mi));  // empty (or 0 in older files): none
-      }
+      for (int i = 0; i < lumped_modes && i < static_cast<int>(fe.matched_to_lumped.size()); ++i)
+        if (fe.matched_to_lumped[i] >= 0) matched.insert(fe.matched_to_lumped[i] + 1);
       if (!matched.count(1)) ++local_first;
-      const double m1 = t.number(r, t.column("fe_" + p + "_match1"));
-      if (!(m1 >= 1)) {
+      const int m1 = fe.matched_to_lumped.empty() ? -1 : fe.matched_to_lumped[0] + 1;
+      if (m1 < 1) {
         ++unpaired;
         continue;
       }
       ++paired_poses;
       if (m1 > 1) ++not_lowest;
-      const double f1 = t.number(r, t.column("fe_" + p + "_f" + format_double(m1) + "_hz"));
+      const double f1 = frequency(m1);
       fe_f1.push_back(f1);
       for (int j = 1; j <= fe_modes; ++j) {
         if (matched.count(j)) continue;
-        const double fj = t.number(r, t.column("fe_" + p + "_f" + std::to_string(j) + "_hz"));
+        const double fj = frequency(j);
         if (!std::isfinite(fj)) break;
         const double ratio = fj / f1;
         min_ratio = ratio_poses ? std::min(min_ratio, ratio) : ratio;
@@ -249,9 +240,9 @@ nlohmann::json study_metrics(const std::string& map_csv, const nlohmann::json& m
     m[fe + "local_ratio_poses"] = ratio_poses;
     m[fe + "f1_median_hz"] = json_number(median(fe_f1));
     m["lumped_" + p + "_f1_median_hz"] = json_number(median(lu_f1));
-    const auto& tu = map_summary.value("timing_us", nlohmann::json::object());
     auto tm = [&](const std::string& col) {
-      return tu.contains(col) && tu[col].is_number() ? tu[col].get<double>() : kNaN;
+      return timing_us.contains(col) && timing_us[col].is_number() ? timing_us[col].get<double>()
+                                                                   : kNaN;
     };
     m[fe + "us_median"] = json_number(tm(fe + "us_median"));
     m["lumped_" + p + "_us_median"] = json_number(tm("lumped_" + p + "_us_median"));
@@ -301,8 +292,7 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
       out.interrupted = true;
       break;
     }
-    nlohmann::json m =
-        study_metrics(read_file((dir / folder / "map.csv").string()), r.summary, s.fe.modes);
+    nlohmann::json m = study_metrics(r.map, r.summary.value("timing_us", nlohmann::json::object()));
     nlohmann::json row = {{"index", k + 1},
                           {"key", o.key},
                           {"value", v.text},

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "compare/grid.hpp"
+#include "compare/map_result.hpp"
 #include "io/config.hpp"
 
 namespace stiffmap::jobs {
@@ -50,8 +51,8 @@ struct StudyOutcome {
 
 StudyOutcome run_study(const io::Config& config, const StudyOptions& options);
 
-// One value's metrics from its map folder's map.csv and summary.json (see docs/studies.md).
-nlohmann::json study_metrics(const std::string& map_csv, const nlohmann::json& map_summary,
-                             int fe_modes);
+// One value's metrics from its map's records and the map summary's timing medians (see
+// docs/studies.md).
+nlohmann::json study_metrics(const compare::MapResult& map, const nlohmann::json& timing_us);
 
 }  // namespace stiffmap::jobs

@@ -2,20 +2,18 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 
+#include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
-#include "io/config.hpp"
-#include "io/files.hpp"
-#include "io/table.hpp"
 #include "mechanism/kinematics.hpp"
 #include "output/figure.hpp"
 
 namespace stiffmap::plots {
-using namespace stiffmap::compare;
-using namespace stiffmap::io;
 namespace {
 
 namespace fs = std::filesystem;
@@ -24,29 +22,22 @@ using output::HeatMapPanel;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+using compare::ModelKind;
+using compare::PoseResult;
+using compare::VariantKind;
+using Getter = std::function<double(const PoseResult&)>;
+
 struct MapData {
-  CsvTable csv;
-  std::vector<double> x_mm, y_mm;
-  Config config = Config::defaults();
-  Settings settings;
-  std::string load_text;  // "1 N along +y"
+  const compare::MapResult& map;
+  const std::vector<double>& x_mm;
+  const std::vector<double>& y_mm;
+  const compare::Settings& settings;
+  std::string load_text;  // "load at B: Fx = 0 N, ..."
 };
 
-MapData load(const std::string& dir) {
-  MapData d;
-  const fs::path p(dir);
-  d.csv = parse_csv(read_file((p / "map.csv").string()));
-  const auto summary = nlohmann::json::parse(read_file((p / "summary.json").string()));
-  d.x_mm = summary.at("grid").at("x_mm").get<std::vector<double>>();
-  d.y_mm = summary.at("grid").at("y_mm").get<std::vector<double>>();
-  if (d.csv.rows.size() != d.x_mm.size() * d.y_mm.size())
-    throw std::runtime_error(dir + "/map.csv has " + std::to_string(d.csv.rows.size()) +
-                             " rows for a grid of " +
-                             std::to_string(d.x_mm.size() * d.y_mm.size()) +
-                             " poses: finish it with `stiffmap map --resume` first");
-  d.config.load_string(summary.at("configuration_toml").get<std::string>(), dir + "/summary.json");
-  d.settings = settings(d.config);
-  const auto& m = d.settings.mech;
+MapData view(const compare::MapResult& map) {
+  MapData d{map, map.grid.x_mm, map.grid.y_mm, map.settings, ""};
+  const auto& m = map.settings.mech;
   char buf[160];
   std::snprintf(buf, sizeof buf, "load at B: Fx = %g N, Fy = %g N, Mz = %g N·m", m.load_fx,
                 m.load_fy, m.load_mz);
@@ -54,13 +45,25 @@ MapData load(const std::string& dir) {
   return d;
 }
 
-// A column that exists and holds at least one value (an FE column of a lumped-only run does not).
-bool has(const MapData& d, const std::string& col) {
-  const int c = d.csv.column(col);
-  if (c < 0) return false;
-  for (std::size_t r = 0; r < d.csv.rows.size(); ++r)
-    if (std::isfinite(d.csv.number(r, c))) return true;
+// A quantity that exists at one pose at least (an FE quantity of a lumped-only map does not).
+bool has(const MapData& d, const Getter& get) {
+  for (const auto& p : d.map.poses)
+    if (std::isfinite(get(p))) return true;
   return false;
+}
+
+// A result value of a model and variant, NaN where it was not computed.
+Getter result(ModelKind m, VariantKind v, std::function<double(const compare::VariantResult&)> f) {
+  return [m, v, f](const PoseResult& p) {
+    const auto& r = p.at(m, v);
+    return r.computed ? f(r) : kNaN;
+  };
+}
+
+Getter first_frequency(ModelKind m, VariantKind v) {
+  return result(m, v, [](const compare::VariantResult& r) {
+    return r.frequencies_hz.empty() ? kNaN : r.frequencies_hz[0];
+  });
 }
 
 output::Rgb reason_color(mechanism::Reason r) {
@@ -90,13 +93,12 @@ output::Rgb reason_color(mechanism::Reason r) {
   return {0, 0, 0};
 }
 
-FieldGrid field(const MapData& d, const std::string& col, double scale) {
+FieldGrid field(const MapData& d, const Getter& get, double scale) {
   FieldGrid f;
   f.x_mm = d.x_mm;
   f.y_mm = d.y_mm;
-  const int c = d.csv.column(col);
-  f.values.resize(d.csv.rows.size(), kNaN);
-  for (std::size_t r = 0; r < d.csv.rows.size(); ++r) f.values[r] = d.csv.number(r, c) * scale;
+  f.values.resize(d.map.poses.size(), kNaN);
+  for (std::size_t k = 0; k < d.map.poses.size(); ++k) f.values[k] = get(d.map.poses[k]) * scale;
   return f;
 }
 
@@ -146,24 +148,24 @@ HeatMapPanel heat(std::string title, FieldGrid f, std::string quantity, std::str
   return p;
 }
 
-const char* model_title(const std::string& model) {
-  return model == "lumped" ? "lumped model" : "finite elements";
+const char* model_title(ModelKind m) {
+  return m == ModelKind::Lumped ? "lumped model" : "finite elements";
 }
 
-// The variants a map holds, in panel order, with their titles.
-std::vector<std::pair<std::string, std::string>> variants_in(const MapData& d,
-                                                             const std::string& model) {
-  std::vector<std::pair<std::string, std::string>> v;
-  if (has(d, model + "_passive_f1_hz")) v.emplace_back(model + "_passive_", "with passive chain");
-  if (has(d, model + "_no_passive_f1_hz"))
-    v.emplace_back(model + "_no_passive_", "without passive chain");
+// The variants a map holds for a model, in panel order, with their titles.
+std::vector<std::pair<VariantKind, std::string>> variants_in(const MapData& d, ModelKind m) {
+  std::vector<std::pair<VariantKind, std::string>> v;
+  if (has(d, first_frequency(m, VariantKind::Passive)))
+    v.emplace_back(VariantKind::Passive, "with passive chain");
+  if (has(d, first_frequency(m, VariantKind::NoPassive)))
+    v.emplace_back(VariantKind::NoPassive, "without passive chain");
   return v;
 }
 
 std::string panel_letter(std::size_t i) { return std::string("(") + char('a' + i) + ") "; }
 
 // Fig. 4: x deflection on the first row, y deflection on the second, one column a variant.
-void deflection_figure(const MapData& d, const FigureOptions& o, const std::string& model,
+void deflection_figure(const MapData& d, const FigureOptions& o, ModelKind model,
                        const fs::path& path, std::vector<std::string>& written) {
   const auto vs = variants_in(d, model);
   if (vs.empty()) return;
@@ -173,17 +175,20 @@ void deflection_figure(const MapData& d, const FigureOptions& o, const std::stri
   f.height = o.height * 3 / 4;
   const auto scale = magnitude_scale(o, o.deflection_range_um);
   std::size_t i = 0;
-  for (const char* c : {"x", "y"})
-    for (const auto& [prefix, title] : vs)
-      f.panels.push_back(heat(panel_letter(i++) + "δ" + c + ", " + title,
-                              field(d, prefix + "d" + c + "_m", 1e6), std::string("δ") + c, "µm",
-                              scale));
+  for (int c = 0; c < 2; ++c)
+    for (const auto& [v, title] : vs) {
+      const std::string q = c == 0 ? "δx" : "δy";
+      const auto get =
+          result(model, v, [c](const compare::VariantResult& r) { return r.deflection(c); });
+      f.panels.push_back(
+          heat(panel_letter(i++) + q + ", " + title, field(d, get, 1e6), q, "µm", scale));
+    }
   output::save_figure(f, path);
   written.push_back(path.string());
 }
 
 // Fig. 5: the first natural frequency, one panel a variant.
-void frequency_figure(const MapData& d, const FigureOptions& o, const std::string& model,
+void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
                       const fs::path& path, std::vector<std::string>& written) {
   const auto vs = variants_in(d, model);
   if (vs.empty()) return;
@@ -192,14 +197,14 @@ void frequency_figure(const MapData& d, const FigureOptions& o, const std::strin
   f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
   std::size_t i = 0;
-  for (const auto& [prefix, title] : vs)
-    f.panels.push_back(
-        heat(panel_letter(i++) + "f₁, " + title, field(d, prefix + "f1_hz", 1), "f₁", "Hz", scale));
+  for (const auto& [v, title] : vs)
+    f.panels.push_back(heat(panel_letter(i++) + "f₁, " + title,
+                            field(d, first_frequency(model, v), 1), "f₁", "Hz", scale));
   output::save_figure(f, path);
   written.push_back(path.string());
 }
 
-void error_figure(const MapData& d, const FigureOptions& o, const std::vector<std::string>& cols,
+void error_figure(const MapData& d, const FigureOptions& o, const std::vector<Getter>& cols,
                   const std::vector<std::string>& titles, const std::string& quantity,
                   const std::string& title, const fs::path& path,
                   std::vector<std::string>& written) {
@@ -299,23 +304,29 @@ output::MechanismDrawing drawing(const mechanism::Joints& j) {
 // mode it is paired with (MAC on the platform coordinates).
 void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path,
                   std::vector<std::string>& written) {
-  const double xc = d.x_mm[d.x_mm.size() / 2], yc = d.y_mm[d.y_mm.size() / 2];
-  Evaluator ev(d.settings, Selection{});
-  const PoseResult p = ev.evaluate(xc, yc);
+  const std::size_t centre = d.map.centre();
+  const double xc = d.map.grid.x(centre), yc = d.map.grid.y(centre);
+  // The map keeps the centre pose's FE shape; a folder read back cannot, so solve it again.
+  PoseResult p = d.map.poses[centre];
+  std::optional<compare::Evaluator::FeShape> shape = d.map.centre_shape;
+  if (!shape || !p.at(ModelKind::Lumped, VariantKind::Passive).computed) {
+    compare::Evaluator ev(d.settings, compare::Selection{});
+    p = ev.evaluate(xc, yc);
+    shape = ev.fe_shape(VariantKind::Passive);
+  }
   const auto& fe = p.at(ModelKind::Fe, VariantKind::Passive);
   const auto& lu = p.at(ModelKind::Lumped, VariantKind::Passive);
-  if (!fe.computed || !lu.computed) return;
-  const auto shape = ev.fe_shape(VariantKind::Passive);
+  if (!fe.computed || !lu.computed || shape->nodes.empty()) return;
   const mechanism::Model model(d.settings.mech);
   mechanism::Data md;
   mechanism::workspace_check(model, md, {xc * 1e-3, yc * 1e-3, 0});
   const auto base = drawing(md.joints);
 
   std::vector<output::Polyline> mesh;
-  for (const auto& [a, b] : shape.elements)
-    mesh.push_back({shape.nodes[a] * 1e3, shape.nodes[b] * 1e3});
+  for (const auto& [a, b] : shape->elements)
+    mesh.push_back({shape->nodes[a] * 1e3, shape->nodes[b] * 1e3});
   Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
-  for (const auto& n : shape.nodes) lo = lo.cwiseMin(n * 1e3), hi = hi.cwiseMax(n * 1e3);
+  for (const auto& n : shape->nodes) lo = lo.cwiseMin(n * 1e3), hi = hi.cwiseMax(n * 1e3);
   const double size = (hi - lo).maxCoeff(), amplitude = 0.08 * size;
   const Eigen::Vector2d margin = Eigen::Vector2d::Constant(amplitude * 1.6);
 
@@ -334,14 +345,14 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
     fp.view_max_mm = hi + margin;
     fp.pose = base;
     fp.mesh_mm = mesh;
-    const Eigen::VectorXd u = shape.modes.col(j);
+    const Eigen::VectorXd u = shape->modes.col(j);
     double umax = 0;
-    for (std::size_t n = 0; n < shape.nodes.size(); ++n)
+    for (std::size_t n = 0; n < shape->nodes.size(); ++n)
       umax = std::max(umax, u.segment<2>(3 * static_cast<Eigen::Index>(n)).norm());
     const double s = umax > 0 ? amplitude * 1e-3 / umax : 0;  // amplitude is in mm, u in m
-    for (const auto& [a, b] : shape.elements)
-      fp.deformed_mm.push_back({(shape.nodes[a] + s * u.segment<2>(3 * a)) * 1e3,
-                                (shape.nodes[b] + s * u.segment<2>(3 * b)) * 1e3});
+    for (const auto& [a, b] : shape->elements)
+      fp.deformed_mm.push_back({(shape->nodes[a] + s * u.segment<2>(3 * a)) * 1e3,
+                                (shape->nodes[b] + s * u.segment<2>(3 * b)) * 1e3});
     fp.pose_label = "mechanism at rest";
     std::snprintf(buf, sizeof buf, "FE mode %d: %.1f Hz (share at B %.2f)", j + 1,
                   fe.frequencies_hz[j],
@@ -391,33 +402,49 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
 
 }  // namespace
 
-std::vector<std::string> write_map_figures(const std::string& dir, const FigureOptions& o) {
-  const MapData d = load(dir);
+std::vector<std::string> map_figure_files() {
+  return {"workspace.png",    "deflection_lumped.png", "frequency_lumped.png", "deflection_fe.png",
+          "frequency_fe.png", "error_deflection.png",  "error_frequency.png",  "modes.png"};
+}
+
+std::vector<std::string> write_map_figures(const std::string& dir, const compare::MapResult& map,
+                                           const FigureOptions& o) {
+  const MapData d = view(map);
   const fs::path p(dir);
+  const double L = map.error_length();
+  const auto defl = [L](VariantKind v, int c) -> Getter {
+    return [v, c, L](const PoseResult& r) {
+      const auto e = compare::deflection_errors(r, v, L);
+      return c == 0 ? e.dx : e.dy;
+    };
+  };
+  const auto freq = [](VariantKind v, bool lowest) -> Getter {
+    return [v, lowest](const PoseResult& r) {
+      return lowest ? compare::lowest_frequency_error(r, v) : compare::frequency_error(r, v, 0);
+    };
+  };
+  const VariantKind P = VariantKind::Passive, N = VariantKind::NoPassive;
   std::vector<std::string> written;
   workspace_figure(d, o, p / "workspace.png", written);
-  deflection_figure(d, o, "lumped", p / "deflection_lumped.png", written);
-  frequency_figure(d, o, "lumped", p / "frequency_lumped.png", written);
-  deflection_figure(d, o, "fe", p / "deflection_fe.png", written);
-  frequency_figure(d, o, "fe", p / "frequency_fe.png", written);
-  error_figure(d, o,
-               {"err_passive_dx_rel", "err_no_passive_dx_rel", "err_passive_dy_rel",
-                "err_no_passive_dy_rel"},
+  deflection_figure(d, o, ModelKind::Lumped, p / "deflection_lumped.png", written);
+  frequency_figure(d, o, ModelKind::Lumped, p / "frequency_lumped.png", written);
+  deflection_figure(d, o, ModelKind::Fe, p / "deflection_fe.png", written);
+  frequency_figure(d, o, ModelKind::Fe, p / "frequency_fe.png", written);
+  error_figure(d, o, {defl(P, 0), defl(N, 0), defl(P, 1), defl(N, 1)},
                {"(a) δx, with passive chain", "(b) δx, without passive chain",
                 "(c) δy, with passive chain", "(d) δy, without passive chain"},
                "(lumped − FE) / |δ_FE|",
                "Deflection error of the lumped model against finite elements",
                p / "error_deflection.png", written);
-  error_figure(d, o,
-               {"err_passive_f1_rel", "err_no_passive_f1_rel", "err_passive_f1_lowest_rel",
-                "err_no_passive_f1_lowest_rel"},
+  error_figure(d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true)},
                {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
                 "(b) f₁ vs its MAC-paired FE mode, without passive chain",
                 "(c) f₁ vs the lowest FE mode, with passive chain",
                 "(d) f₁ vs the lowest FE mode, without passive chain"},
                "(lumped − FE) / FE", "First-frequency error of the lumped model",
                p / "error_frequency.png", written);
-  if (o.modes && has(d, "fe_passive_f1_hz")) modes_figure(d, o, p / "modes.png", written);
+  if (o.modes && has(d, first_frequency(ModelKind::Fe, P)))
+    modes_figure(d, o, p / "modes.png", written);
   return written;
 }
 

@@ -1,10 +1,12 @@
 #pragma once
-// The figure set of a map folder, drawn from the map.csv and summary.json in it: `stiffmap map`
-// calls this when it finishes, `stiffmap render DIR` calls it again with other sizes or ranges.
+// The figure set of a map, drawn from its typed records: `stiffmap map` calls this when it
+// finishes, `stiffmap render DIR` again on the records it reads back, with other sizes or ranges.
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "compare/map_result.hpp"
 
 namespace stiffmap::plots {
 
@@ -17,8 +19,11 @@ struct FigureOptions {
   bool modes = true;  // modes.png needs one FE evaluation at the centre pose
 };
 
-// Writes every figure the folder's data allows and returns the files written. Throws
-// std::runtime_error when map.csv or summary.json is missing or unreadable.
-std::vector<std::string> write_map_figures(const std::string& dir, const FigureOptions& options);
+// Writes into dir every figure the map's data allows and returns the files written.
+std::vector<std::string> write_map_figures(const std::string& dir, const compare::MapResult& map,
+                                           const FigureOptions& options);
+
+// The file names write_map_figures may write (to remove stale ones).
+std::vector<std::string> map_figure_files();
 
 }  // namespace stiffmap::plots

@@ -5,12 +5,14 @@
 #include <csignal>
 #include <filesystem>
 
-#include "plots/map_figures.hpp"
+#include "io/columns.hpp"
+#include "io/csv.hpp"
 #include "io/files.hpp"
+#include "io/map_folder.hpp"
 #include "jobs/map.hpp"
 #include "jobs/progress.hpp"
-#include "io/table.hpp"
 #include "mechanism/kinematics.hpp"
+#include "plots/map_figures.hpp"
 #include "scratch.hpp"
 
 namespace fs = std::filesystem;
@@ -65,7 +67,7 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
   Evaluator ev(s, o.selection);
   mechanism::Model mech(s.mech);
   mechanism::Data data;
-  const TableLayout layout{o.selection, s.fe.modes, s.mech.link[5].length};
+  const MapTable table(o.selection, s.fe.modes, s.mech.link[5].length);
   std::size_t reachable = 0;
   for (std::size_t k = 0; k < o.grid.size(); ++k) {
     const double x = o.grid.x(k), y = o.grid.y(k);
@@ -83,8 +85,7 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
       continue;
     }
     const PoseResult p = ev.evaluate(x, y);
-    const auto expected =
-        parse_csv(csv_header(result_columns(layout)) + "\n" + result_row(layout, p));
+    const auto expected = parse_csv(table.header() + "\n" + table.row(p));
     for (std::size_t c = 0; c < expected.columns.size(); ++c) {
       const double a = r.map.number(k, static_cast<int>(c)),
                    b = expected.number(0, static_cast<int>(c));
@@ -227,7 +228,7 @@ TEST(Map, ResumeRefusesAnotherConfiguration) {
   EXPECT_THROW(run_map(config, settings(config), o), std::invalid_argument);
 }
 
-TEST(Map, FiguresAreWrittenFromTheFolder) {
+TEST(Map, FiguresAreWrittenAgainFromTheFolderReadBack) {
   const auto dir = scratch("figures");
   MapOptions o = small(dir);
   o.grid = make_grid("-200:200,450:650", 5, "21x11");
@@ -240,7 +241,7 @@ TEST(Map, FiguresAreWrittenFromTheFolder) {
   FigureOptions fo;
   fo.width = 800;
   fo.height = 600;
-  const auto again = write_map_figures(dir.string(), fo);
+  const auto again = write_map_figures(dir.string(), read_map_folder(dir.string()).map, fo);
   EXPECT_EQ(again.size(), r.figures.size());
 }
 

@@ -7,11 +7,11 @@
 #include <filesystem>
 #include <map>
 
-#include "jobs/converge.hpp"
 #include "compare/evaluate.hpp"
+#include "io/csv.hpp"
 #include "io/files.hpp"
+#include "jobs/converge.hpp"
 #include "jobs/study.hpp"
-#include "io/table.hpp"
 #include "scratch.hpp"
 
 namespace fs = std::filesystem;
@@ -19,7 +19,6 @@ using namespace stiffmap;
 using namespace stiffmap::compare;
 using namespace stiffmap::io;
 using namespace stiffmap::jobs;
-
 
 namespace {
 
@@ -339,20 +338,41 @@ TEST(Study, BadValuesOrScaleExitTwoWithAMessageAndWriteNothing) {
 }
 
 TEST(Study, LocalModeMetricsFollowTheirDefinitions) {
-  std::string csv = "x_mm,y_mm,reachable";
-  for (const std::string v : {"passive", "no_passive"}) {
-    for (int i = 1; i <= 6; ++i) csv += ",fe_" + v + "_f" + std::to_string(i) + "_hz";
-    for (int i = 1; i <= 3; ++i) csv += ",fe_" + v + "_match" + std::to_string(i);
-    csv += ",lumped_" + v + "_f1_hz";
-    for (const char* q : {"f1", "f2", "deflection"}) csv += ",err_" + v + "_" + q + "_rel";
+  // Passive variant only; FE frequencies, the FE mode paired with lumped modes 1..3 (1-based,
+  // 0 = unpaired) and the lumped f1 of each pose.
+  struct Pose {
+    std::vector<double> fe;
+    std::vector<int> match;
+    double lumped_f1;
+  };
+  const Pose poses[] = {
+      {{10, 20, 30, 40, 50, 60}, {1, 2, 3}, 9},
+      {{5, 12, 30, 40, 50, 60}, {2, 3, 4}, 11},  // local mode first
+      {{7, 20, 30, 40, 50, 60}, {0, 2, 3}, 8},   // f1 unpaired
+      {{10, 11, 30, 40, 50, 60}, {2, 1, 3}, 8},  // f1, f2 swap order
+  };
+  MapResult map;
+  map.settings = settings(Config::defaults());
+  for (std::size_t k = 0; k < 5; ++k) {
+    PoseResult p;
+    p.x_mm = static_cast<double>(k);
+    if (k == 4) {
+      p.reason = mechanism::Reason::RightLimbOpen;
+      map.poses.push_back(p);
+      continue;
+    }
+    auto& fe = p.at(ModelKind::Fe, VariantKind::Passive);
+    auto& lu = p.at(ModelKind::Lumped, VariantKind::Passive);
+    fe.computed = lu.computed = true;
+    fe.frequencies_hz = poses[k].fe;
+    for (int m : poses[k].match) {
+      fe.matched_to_lumped.push_back(m - 1);
+      fe.mac.push_back(m > 0 ? 1.0 : 0.0);
+    }
+    lu.frequencies_hz = {poses[k].lumped_f1};  // no f2: its error metrics stay null
+    map.poses.push_back(p);
   }
-  const std::string empty_variant = ",,,,,,,,,,,,,";
-  csv += "\n0,0,1,10,20,30,40,50,60,1,2,3,9,0.1,,1e-12" + empty_variant;
-  csv += "\n1,0,1,5,12,30,40,50,60,2,3,4,11,-0.3,,1e-12" + empty_variant;  // local mode first
-  csv += "\n2,0,1,7,20,30,40,50,60,,2,3,8,,,1e-12" + empty_variant;        // f1 unpaired
-  csv += "\n3,0,1,10,11,30,40,50,60,2,1,3,8,,,1e-12" + empty_variant;      // f1, f2 swap order
-  csv += "\n4,0,0,,,,,,,,,,,,," + empty_variant + "\n";                    // unreachable
-  const nlohmann::json m = study_metrics(csv, nlohmann::json::object(), 6);
+  const nlohmann::json m = study_metrics(map, nlohmann::json::object());
   EXPECT_EQ(m["poses"], 5);
   EXPECT_EQ(m["reachable"], 4);
   EXPECT_EQ(m["fe_passive_local_first_frac"].get<double>(), 0.5);
@@ -362,9 +382,12 @@ TEST(Study, LocalModeMetricsFollowTheirDefinitions) {
   EXPECT_EQ(m["fe_passive_local_ratio_poses"], 3);
   EXPECT_DOUBLE_EQ(m["fe_passive_f1_median_hz"].get<double>(), 11.0);
   EXPECT_DOUBLE_EQ(m["lumped_passive_f1_median_hz"].get<double>(), 8.5);
-  EXPECT_DOUBLE_EQ(m["err_passive_f1_max_abs_rel"].get<double>(), 0.3);
-  EXPECT_DOUBLE_EQ(m["err_passive_f1_mean_abs_rel"].get<double>(), 0.2);
-  EXPECT_DOUBLE_EQ(m["err_passive_f1_rms_rel"].get<double>(), std::sqrt(0.05));
+  // f1 errors against the paired FE mode: 1/10, 1/12, none (unpaired), 3/11.
+  const double e[3] = {0.1, 1.0 / 12, 3.0 / 11};
+  EXPECT_DOUBLE_EQ(m["err_passive_f1_max_abs_rel"].get<double>(), 3.0 / 11);
+  EXPECT_DOUBLE_EQ(m["err_passive_f1_mean_abs_rel"].get<double>(), (e[0] + e[1] + e[2]) / 3);
+  EXPECT_DOUBLE_EQ(m["err_passive_f1_rms_rel"].get<double>(),
+                   std::sqrt((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) / 3));
   EXPECT_TRUE(m["err_passive_f2_max_abs_rel"].is_null());
   EXPECT_TRUE(m["fe_no_passive_local_first_frac"].is_null());
 }

@@ -1,0 +1,368 @@
+#include "io/columns.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "compare/errors.hpp"
+#include "io/csv.hpp"
+#include "mechanism/reason.hpp"
+
+namespace stiffmap::io {
+namespace {
+
+using compare::ModelKind;
+using compare::PoseResult;
+using compare::PoseTiming;
+using compare::VariantKind;
+using compare::VariantResult;
+using Col = Column<PoseResult>;
+using TCol = Column<PoseTiming>;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const ModelKind kModels[] = {ModelKind::Lumped, ModelKind::Fe};
+const VariantKind kVariants[] = {VariantKind::Passive, VariantKind::NoPassive};
+const char* const kStages[] = {"mesh", "assemble", "factor", "static", "eigen"};
+
+// Compliance entries in the upper triangle, with their units.
+struct Entry {
+  int i, j;
+  const char* name;
+  const char* unit;
+};
+const Entry kEntries[] = {{0, 0, "cxx_m_per_N", "m/N"}, {0, 1, "cxy_m_per_N", "m/N"},
+                          {1, 1, "cyy_m_per_N", "m/N"}, {0, 2, "cxt_per_N", "rad/N"},
+                          {1, 2, "cyt_per_N", "rad/N"}, {2, 2, "ctt_rad_per_Nm", "rad/(N m)"}};
+
+bool selected(const compare::Selection& s, ModelKind m, VariantKind v) {
+  return s.model[static_cast<int>(m)] && s.variant[static_cast<int>(v)];
+}
+
+template <class T>
+void grow(std::vector<T>& v, std::size_t n, T fill) {
+  if (v.size() < n) v.resize(n, fill);
+}
+
+Col value(std::string name, std::string unit, std::function<double(const PoseResult&)> get,
+          std::function<void(PoseResult&, double)> set) {
+  Col c;
+  c.name = std::move(name);
+  c.unit = std::move(unit);
+  c.get = std::move(get);
+  c.set = std::move(set);
+  return c;
+}
+
+Col derived(std::string name, std::string unit, ColumnKind kind,
+            std::function<double(const PoseResult&)> get) {
+  Col c;
+  c.name = std::move(name);
+  c.unit = std::move(unit);
+  c.kind = kind;
+  c.get = std::move(get);
+  return c;
+}
+
+// Lumped and FE results of one variant: the value columns. A result that is not computed
+// writes every cell empty.
+void result_columns(std::vector<Col>& c, ModelKind m, VariantKind v, int fe_modes) {
+  const std::string p = std::string(compare::name(m)) + "_" + compare::name(v) + "_";
+  const int mi = static_cast<int>(m), vi = static_cast<int>(v);
+  const int n = compare::pose_dofs(v);
+  const auto R = [mi, vi](PoseResult& r) -> VariantResult& { return r.r[mi][vi]; };
+  const auto C = [mi, vi](const PoseResult& r) -> const VariantResult& { return r.r[mi][vi]; };
+  const auto ok = [C](const PoseResult& r, double x) { return C(r).computed ? x : kNaN; };
+  const char* dnames[3] = {"dx_m", "dy_m", "dtheta_rad"};
+  const char* dunits[3] = {"m", "m", "rad"};
+  for (int k = 0; k < n; ++k)
+    c.push_back(value(
+        p + dnames[k], dunits[k], [=](const PoseResult& r) { return ok(r, C(r).deflection(k)); },
+        [=](PoseResult& r, double x) { R(r).deflection(k) = x; }));
+  for (const auto& e : kEntries) {
+    if (e.j >= n) continue;
+    const int i = e.i, j = e.j;
+    c.push_back(value(
+        p + e.name, e.unit, [=](const PoseResult& r) { return ok(r, C(r).compliance(i, j)); },
+        [=](PoseResult& r, double x) { R(r).compliance(i, j) = R(r).compliance(j, i) = x; }));
+  }
+  const int nf = m == ModelKind::Lumped ? n : fe_modes;
+  for (int i = 0; i < nf; ++i)
+    c.push_back(value(
+        p + "f" + std::to_string(i + 1) + "_hz", "Hz",
+        [=](const PoseResult& r) {
+          const auto& f = C(r).frequencies_hz;
+          return ok(r, i < static_cast<int>(f.size()) ? f[i] : kNaN);
+        },
+        [=](PoseResult& r, double x) {
+          grow(R(r).frequencies_hz, static_cast<std::size_t>(i) + 1, kNaN);
+          R(r).frequencies_hz[i] = x;
+        }));
+  if (m == ModelKind::Lumped && v == VariantKind::Passive)
+    c.push_back(value(
+        p + "k7_Nm_per_rad", "N m/rad", [=](const PoseResult& r) { return ok(r, C(r).k7); },
+        [=](PoseResult& r, double x) { R(r).k7 = x; }));
+  if (m != ModelKind::Fe) return;
+  for (int i = 0; i < n; ++i) {
+    const auto has = [=](const PoseResult& r) {
+      const auto& mt = C(r).matched_to_lumped;
+      return i < static_cast<int>(mt.size()) && mt[i] >= 0;
+    };
+    c.push_back(value(
+        p + "match" + std::to_string(i + 1), "1",
+        [=](const PoseResult& r) { return ok(r, has(r) ? C(r).matched_to_lumped[i] + 1 : kNaN); },
+        [=](PoseResult& r, double x) {
+          grow(R(r).matched_to_lumped, static_cast<std::size_t>(n), -1);
+          R(r).matched_to_lumped[i] = std::isnan(x) ? -1 : static_cast<int>(x) - 1;
+        }));
+    c.push_back(value(
+        p + "mac" + std::to_string(i + 1), "1",
+        [=](const PoseResult& r) { return ok(r, has(r) ? C(r).mac[i] : kNaN); },
+        [=](PoseResult& r, double x) {
+          grow(R(r).mac, static_cast<std::size_t>(n), 0.0);
+          R(r).mac[i] = std::isnan(x) ? 0.0 : x;
+        }));
+  }
+  for (int i = 0; i < fe_modes; ++i)
+    c.push_back(value(
+        p + "share" + std::to_string(i + 1), "1",
+        [=](const PoseResult& r) {
+          const auto& s = C(r).platform_share;
+          return ok(r, i < static_cast<int>(s.size()) ? s[i] : kNaN);
+        },
+        [=](PoseResult& r, double x) {
+          grow(R(r).platform_share, static_cast<std::size_t>(i) + 1, kNaN);
+          R(r).platform_share[i] = x;
+        }));
+  c.push_back(value(
+      p + "dofs", "1", [=](const PoseResult& r) { return ok(r, C(r).dofs); },
+      [=](PoseResult& r, double x) { R(r).dofs = std::isnan(x) ? 0 : static_cast<int>(x); }));
+  c.push_back(value(
+      p + "elements", "1", [=](const PoseResult& r) { return ok(r, C(r).elements); },
+      [=](PoseResult& r, double x) { R(r).elements = std::isnan(x) ? 0 : static_cast<int>(x); }));
+}
+
+void error_columns(std::vector<Col>& c, VariantKind v, double L) {
+  const std::string p = std::string("err_") + compare::name(v) + "_";
+  const int n = compare::pose_dofs(v);
+  const auto d = [v, L](const PoseResult& r) { return compare::deflection_errors(r, v, L); };
+  c.push_back(
+      derived(p + "dx_rel", "1", ColumnKind::Error, [=](const PoseResult& r) { return d(r).dx; }));
+  c.push_back(
+      derived(p + "dy_rel", "1", ColumnKind::Error, [=](const PoseResult& r) { return d(r).dy; }));
+  if (v == VariantKind::Passive)
+    c.push_back(derived(p + "dtheta_rel", "1", ColumnKind::Error,
+                        [=](const PoseResult& r) { return d(r).dtheta; }));
+  c.push_back(derived(p + "deflection_rel", "1", ColumnKind::Error,
+                      [=](const PoseResult& r) { return d(r).norm; }));
+  for (int i = 0; i < n; ++i)
+    c.push_back(derived(p + "f" + std::to_string(i + 1) + "_rel", "1", ColumnKind::Error,
+                        [=](const PoseResult& r) { return compare::frequency_error(r, v, i); }));
+  c.push_back(derived(p + "f1_lowest_rel", "1", ColumnKind::Error,
+                      [=](const PoseResult& r) { return compare::lowest_frequency_error(r, v); }));
+}
+
+std::string note_of(const compare::Selection& s, const PoseResult& p) {
+  std::string note;
+  for (auto m : kModels)
+    for (auto v : kVariants) {
+      const VariantResult& r = p.at(m, v);
+      if (!selected(s, m, v) || r.error.empty()) continue;
+      note += std::string(note.empty() ? "" : "; ") + compare::name(m) + " " + compare::name(v) +
+              ": " + r.error;
+    }
+  for (char& ch : note)
+    if (ch == ',' || ch == '\n' || ch == '"') ch = ch == ',' ? ';' : ' ';
+  return note;
+}
+
+// The inverse of note_of, up to its character replacements (which a rewrite repeats).
+void read_note(PoseResult& p, const std::string& note) {
+  struct Prefix {
+    std::string text;
+    ModelKind m;
+    VariantKind v;
+  };
+  std::vector<Prefix> prefixes;
+  for (auto m : kModels)
+    for (auto v : kVariants)
+      prefixes.push_back({std::string(compare::name(m)) + " " + compare::name(v) + ": ", m, v});
+  const auto prefix_at = [&](std::size_t pos) -> const Prefix* {
+    for (const auto& pr : prefixes)
+      if (note.compare(pos, pr.text.size(), pr.text) == 0) return &pr;
+    return nullptr;
+  };
+  std::size_t pos = 0;
+  while (pos < note.size()) {
+    const Prefix* pr = prefix_at(pos);
+    if (!pr) return;
+    std::size_t end = pos + pr->text.size();
+    while (end < note.size() && !(note.compare(end, 2, "; ") == 0 && prefix_at(end + 2))) ++end;
+    p.at(pr->m, pr->v).error = note.substr(pos + pr->text.size(), end - pos - pr->text.size());
+    pos = end + 2;
+  }
+}
+
+template <class Record>
+std::string cell_text(const Column<Record>& c, const Record& r) {
+  return c.text ? c.text(r) : format_double(c.get(r));
+}
+
+template <class Record>
+void read_cells(const std::vector<Column<Record>>& cols, const std::vector<std::string>& cells,
+                std::size_t first, Record& r, const std::string& file, std::size_t line) {
+  for (std::size_t k = 0; k < cols.size(); ++k) {
+    const Column<Record>& c = cols[k];
+    const std::string& cell = cells[first + k];
+    if (c.kind == ColumnKind::Text) {
+      c.set_text(r, cell);
+    } else if (c.kind == ColumnKind::Value) {
+      const double v = parse_double(cell);
+      if (std::isnan(v) && !cell.empty())
+        throw ReadError(file + " line " + std::to_string(line) + ", column " + c.name + ": \"" +
+                        cell + "\" is not a number");
+      c.set(r, v);
+    }
+  }
+}
+
+void check_cells(const std::string& file, std::size_t line, std::size_t got, std::size_t want) {
+  if (got != want)
+    throw ReadError(file + " line " + std::to_string(line) + " has " + std::to_string(got) +
+                    " cells where the header has " + std::to_string(want) +
+                    ": the file was cut or edited");
+}
+
+}  // namespace
+
+MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : selection_(s) {
+  auto& c = columns_;
+  c.push_back(value(
+      "x_mm", "mm", [](const PoseResult& r) { return r.x_mm; },
+      [](PoseResult& r, double x) { r.x_mm = x; }));
+  c.push_back(value(
+      "y_mm", "mm", [](const PoseResult& r) { return r.y_mm; },
+      [](PoseResult& r, double x) { r.y_mm = x; }));
+  c.push_back(derived("reachable", "1", ColumnKind::Derived, [](const PoseResult& r) {
+    return r.reason == mechanism::Reason::Reachable ? 1.0 : 0.0;
+  }));
+  Col reason;
+  reason.name = "reason";
+  reason.kind = ColumnKind::Text;
+  reason.text = [](const PoseResult& r) { return std::string(mechanism::to_key(r.reason)); };
+  reason.set_text = [](PoseResult& r, const std::string& t) {
+    for (int k = 0; k < mechanism::kReasonCount; ++k)
+      if (mechanism::to_key(static_cast<mechanism::Reason>(k)) == t) {
+        r.reason = static_cast<mechanism::Reason>(k);
+        return;
+      }
+    throw ReadError("\"" + t + "\" is not a reason key");
+  };
+  c.push_back(reason);
+  for (auto m : kModels)
+    for (auto v : kVariants)
+      if (selected(s, m, v)) result_columns(c, m, v, fe_modes);
+  if (s.model[0] && s.model[1])
+    for (auto v : kVariants)
+      if (s.variant[static_cast<int>(v)]) error_columns(c, v, L);
+  Col note;
+  note.name = "note";
+  note.kind = ColumnKind::Text;
+  note.text = [s](const PoseResult& r) { return note_of(s, r); };
+  note.set_text = read_note;
+  c.push_back(note);
+}
+
+std::vector<std::string> MapTable::names() const {
+  std::vector<std::string> n;
+  for (const auto& c : columns_) n.push_back(c.name);
+  return n;
+}
+
+std::string MapTable::header() const { return csv_header(names()); }
+
+std::string MapTable::row(const PoseResult& p) const {
+  std::string row;
+  for (std::size_t k = 0; k < columns_.size(); ++k) {
+    if (k) row += ',';
+    row += cell_text(columns_[k], p);
+  }
+  return row;
+}
+
+PoseResult MapTable::read(const std::vector<std::string>& cells, const std::string& file,
+                          std::size_t line) const {
+  check_cells(file, line, cells.size(), columns_.size());
+  PoseResult r;
+  try {
+    read_cells(columns_, cells, 0, r, file, line);
+  } catch (const ReadError& e) {
+    const std::string what = e.what();
+    if (what.rfind(file, 0) == 0) throw;
+    throw ReadError(file + " line " + std::to_string(line) + ": " + what);
+  }
+  const bool reachable = r.reason == mechanism::Reason::Reachable;
+  for (auto m : kModels)
+    for (auto v : kVariants) {
+      if (!selected(selection_, m, v)) continue;
+      VariantResult& res = r.at(m, v);
+      res.computed = reachable && res.error.empty() && !std::isnan(res.deflection(0));
+      for (auto* f : {&res.frequencies_hz, &res.platform_share})
+        while (!f->empty() && std::isnan(f->back())) f->pop_back();
+    }
+  for (std::size_t k = 0; k < columns_.size(); ++k) {
+    const auto& c = columns_[k];
+    if (c.kind != ColumnKind::Derived && c.kind != ColumnKind::Error) continue;
+    const std::string want = cell_text(c, r);
+    if (want != cells[k])
+      throw ReadError(file + " line " + std::to_string(line) + ", column " + c.name +
+                      ": the file says \"" + cells[k] + "\" where its other columns give \"" +
+                      want + "\": the file was edited or damaged");
+  }
+  return r;
+}
+
+TimingTable::TimingTable(const compare::Selection& s) {
+  auto t = [&](std::string name, auto ref) {
+    TCol c;
+    c.name = std::move(name);
+    c.unit = "µs";
+    c.get = [ref](const PoseTiming& p) { return ref(const_cast<PoseTiming&>(p)); };
+    c.set = [ref](PoseTiming& p, double x) { ref(p) = x; };
+    columns_.push_back(std::move(c));
+  };
+  t("ik_us", [](PoseTiming& p) -> double& { return p.ik_us; });
+  for (auto v : kVariants) {
+    const int vi = static_cast<int>(v);
+    if (!s.variant[vi]) continue;
+    const std::string vn = compare::name(v);
+    if (s.model[0])
+      t("lumped_" + vn + "_us", [vi](PoseTiming& p) -> double& { return p.lumped_us[vi]; });
+    if (s.model[1]) {
+      t("fe_" + vn + "_us", [vi](PoseTiming& p) -> double& { return p.fe_us[vi]; });
+      for (int k = 0; k < 5; ++k)
+        t("fe_" + vn + "_" + kStages[k] + "_us",
+          [vi, k](PoseTiming& p) -> double& { return p.stage_us[vi][k]; });
+    }
+  }
+}
+
+std::string TimingTable::header() const {
+  std::vector<std::string> n = {"x_mm", "y_mm"};
+  for (const auto& c : columns_) n.push_back(c.name);
+  return csv_header(n);
+}
+
+std::string TimingTable::row(double x_mm, double y_mm, const PoseTiming& t) const {
+  std::string row = format_double(x_mm) + "," + format_double(y_mm);
+  for (const auto& c : columns_) row += "," + format_double(c.get(t));
+  return row;
+}
+
+PoseTiming TimingTable::read(const std::vector<std::string>& cells, const std::string& file,
+                             std::size_t line) const {
+  check_cells(file, line, cells.size(), columns_.size() + 2);
+  PoseTiming t;
+  read_cells(columns_, cells, 2, t, file, line);
+  return t;
+}
+
+}  // namespace stiffmap::io
