@@ -12,6 +12,7 @@
 
 #include "mechanism/kinematics.hpp"
 #include "mechanism/model.hpp"
+#include "mechanism/table1.hpp"
 
 namespace stiffmap::io {
 using namespace stiffmap::compare;
@@ -44,6 +45,7 @@ double as_number(const Value& v) {
 
 std::vector<KeyDef> make_registry() {
   using mechanism::Link;
+  namespace t = mechanism::table1_data;
   constexpr double mm = 1e-3, mm2 = 1e-6, mm4 = 1e-12;
   std::vector<KeyDef> r;
   auto num = [&](std::string key, double def, std::string doc, Check check, auto apply) {
@@ -61,70 +63,68 @@ std::vector<KeyDef> make_registry() {
                  std::move(choices)});
   };
 
-  num("geometry.L0_mm", 180, "half the distance between the actuated base joints O1 and O2",
+  num("geometry.L0_mm", t::L0_mm, "half the distance between the actuated base joints O1 and O2",
       Check::Positive, [=](Settings& s, double v) { s.mech.L0 = v * mm; });
-  num("geometry.passive_base_y_mm", 0, "height y_P of the passive parallelogram's fixed side",
+  num("geometry.passive_base_y_mm", t::passive_base_y_mm, "height y_P of the passive parallelogram's fixed side",
       Check::Finite, [=](Settings& s, double v) { s.mech.yP = v * mm; });
 
-  struct LinkDefaults {
-    int i;
+  struct LinkKey {
     const char* length_key;
-    double length, mass, area, inertia;
     const char* what;
   };
-  const LinkDefaults links[] = {
-      {1, "length_mm", 350, 0.321, 220.0, 1.47e4, "right proximal link O1-A1"},
-      {2, "length_mm", 422, 0.213, 160.6, 2.05e3, "right distal link A1-B1"},
-      {3, "length_mm", 350, 0.321, 220.0, 1.47e4, "left proximal link O2-A2"},
-      {4, "length_mm", 422, 0.213, 160.6, 2.05e3, "left distal link A2-B2"},
-      {5, "half_length_mm", 160, 0.650, 220.0, 1.47e4,
+  const LinkKey links[9] = {
+      {"", ""},
+      {"length_mm", "right proximal link O1-A1"},
+      {"length_mm", "right distal link A1-B1"},
+      {"length_mm", "left proximal link O2-A2"},
+      {"length_mm", "left distal link A2-B2"},
+      {"half_length_mm",
        "platform B2-B1 (L5 is half its length; area and I used only by fe.platform = beam)"},
-      {6, "half_length_mm", 100, 0.143, 220.0, 1.47e4,
-       "coupler C7-C8 (L6 is half its length; A6 assumed = A1)"},
-      {7, "length_mm", 385, 0.134, 160.6, 2.05e3, "crank P7-C7 (I7 assumed = I_A2)"},
-      {8, "length_mm", 385, 0.134, 160.6, 2.05e3, "crank P8-C8 (I8 assumed = I_A2)"},
+      {"half_length_mm", "coupler C7-C8 (L6 is half its length; A6 assumed = A1)"},
+      {"length_mm", "crank P7-C7 (I7 assumed = I_A2)"},
+      {"length_mm", "crank P8-C8 (I8 assumed = I_A2)"},
   };
-  for (const auto& l : links) {
-    const std::string base = "links.l" + std::to_string(l.i) + ".";
-    const int i = l.i;
-    num(base + l.length_key, l.length, std::string(l.what) + ": length", Check::Positive,
-        [=](Settings& s, double v) { s.mech.link[i].length = v * mm; });
-    num(base + "mass_kg", l.mass, "mass", Check::Positive,
+  for (int i = 1; i <= 8; ++i) {
+    const std::string base = "links.l" + std::to_string(i) + ".";
+    const auto& l = t::links[i];
+    num(base + links[i].length_key, l.length_mm, std::string(links[i].what) + ": length",
+        Check::Positive, [=](Settings& s, double v) { s.mech.link[i].length = v * mm; });
+    num(base + "mass_kg", l.mass_kg, "mass", Check::Positive,
         [=](Settings& s, double v) { s.mech.link[i].mass = v; });
-    num(base + "area_mm2", l.area, "cross-section area", Check::Positive,
+    num(base + "area_mm2", l.area_mm2, "cross-section area", Check::Positive,
         [=](Settings& s, double v) { s.mech.link[i].area = v * mm2; });
-    num(base + "I_mm4", l.inertia, "second moment of area", Check::Positive,
+    num(base + "I_mm4", l.I_mm4, "second moment of area", Check::Positive,
         [=](Settings& s, double v) { s.mech.link[i].inertia = v * mm4; });
   }
-  num("links.cursor.area_mm2", 220.0, "cursor section area (used only by fe.cursor = beam)",
+  num("links.cursor.area_mm2", t::cursor_area_mm2, "cursor section area (used only by fe.cursor = beam)",
       Check::Positive, [=](Settings& s, double v) { s.mech.cursor.area = v * mm2; });
-  num("links.cursor.I_mm4", 1.47e4, "cursor second moment of area (fe.cursor = beam)",
+  num("links.cursor.I_mm4", t::cursor_I_mm4, "cursor second moment of area (fe.cursor = beam)",
       Check::Positive, [=](Settings& s, double v) { s.mech.cursor.inertia = v * mm4; });
 
-  num("material.E_GPa", 69, "Young's modulus of every link", Check::Positive,
+  num("material.E_GPa", t::E_GPa, "Young's modulus of every link", Check::Positive,
       [](Settings& s, double v) { s.mech.E = v * 1e9; });
-  num("material.poisson", 0.33, "Poisson's ratio (Timoshenko shear modulus G = E / 2(1 + nu))",
+  num("material.poisson", t::poisson, "Poisson's ratio (Timoshenko shear modulus G = E / 2(1 + nu))",
       Check::Poisson, [](Settings& s, double v) { s.mech.poisson = v; });
-  num("material.shear_coefficient", 5.0 / 6.0, "Timoshenko shear coefficient (5/6: rectangle)",
+  num("material.shear_coefficient", t::shear_coefficient, "Timoshenko shear coefficient (5/6: rectangle)",
       Check::Positive, [](Settings& s, double v) { s.mech.shear_coefficient = v; });
 
   num("actuators.stiffness_Nm_per_rad", std::numeric_limits<double>::infinity(),
       "torsional stiffness of each actuator, in series with links 1 and 3 (inf = locked)",
       Check::PositiveInf, [](Settings& s, double v) { s.mech.actuator_stiffness = v; });
 
-  num("workspace.cursor_min_mm", 20, "shortest cursor length L_c accepted", Check::Positive,
+  num("workspace.cursor_min_mm", t::cursor_min_mm, "shortest cursor length L_c accepted", Check::Positive,
       [=](Settings& s, double v) { s.mech.cursor_min = v * mm; });
-  num("workspace.cursor_max_mm", 400, "longest cursor length L_c accepted", Check::Positive,
+  num("workspace.cursor_max_mm", t::cursor_max_mm, "longest cursor length L_c accepted", Check::Positive,
       [=](Settings& s, double v) { s.mech.cursor_max = v * mm; });
-  num("workspace.singularity_sin_min", 0.01,
+  num("workspace.singularity_sin_min", t::singularity_sin_min,
       "poses whose transmission angles have |sin| below this are reported singular",
       Check::Fraction, [](Settings& s, double v) { s.mech.singular_sin_min = v; });
 
-  num("load.Fx_N", 0, "force at B along x", Check::Finite,
+  num("load.Fx_N", t::load_Fx_N, "force at B along x", Check::Finite,
       [](Settings& s, double v) { s.mech.load_fx = v; });
-  num("load.Fy_N", 1, "force at B along y (+y points away from the base)", Check::Finite,
+  num("load.Fy_N", t::load_Fy_N, "force at B along y (+y points away from the base)", Check::Finite,
       [](Settings& s, double v) { s.mech.load_fy = v; });
-  num("load.Mz_Nm", 0, "moment at B about z", Check::Finite,
+  num("load.Mz_Nm", t::load_Mz_Nm, "moment at B about z", Check::Finite,
       [](Settings& s, double v) { s.mech.load_mz = v; });
 
   choice("lumped.passive_inertia", "paper", {"paper", "consistent"},

@@ -1,5 +1,7 @@
 #include "mechanism/params.hpp"
 
+#include "mechanism/table1.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,28 +9,25 @@
 namespace stiffmap::mechanism {
 
 Params table1() {
+  namespace t = table1_data;
   constexpr double mm = 1e-3, mm2 = 1e-6, mm4 = 1e-12;
   Params p;
-  p.L0 = 180 * mm;
-  const Link lower{350 * mm, 0.321, 220.0 * mm2, 1.47e4 * mm4};
-  const Link distal{422 * mm, 0.213, 160.6 * mm2, 2.05e3 * mm4};
-  p.link[1] = lower;
-  p.link[3] = lower;
-  p.link[2] = distal;
-  p.link[4] = distal;
-  p.link[5] = {160 * mm, 0.650, 220.0 * mm2, 1.47e4 * mm4};
-  p.link[6] = {100 * mm, 0.143, 220.0 * mm2, 1.47e4 * mm4};
-  p.link[7] = {385 * mm, 0.134, 160.6 * mm2, 2.05e3 * mm4};
-  p.link[8] = p.link[7];
-  p.cursor = {0.0, 0.0, p.link[6].area, p.link[6].inertia};
-  p.E = 69e9;
-  p.poisson = 0.33;
-  p.shear_coefficient = 5.0 / 6.0;
-  p.yP = 0;
-  p.cursor_min = 20 * mm;
-  p.cursor_max = 400 * mm;
-  p.singular_sin_min = 0.01;
-  p.load_fy = 1.0;
+  p.L0 = t::L0_mm * mm;
+  for (int i = 1; i <= 8; ++i) {
+    const auto& l = t::links[i];
+    p.link[i] = {l.length_mm * mm, l.mass_kg, l.area_mm2 * mm2, l.I_mm4 * mm4};
+  }
+  p.cursor = {0.0, 0.0, t::cursor_area_mm2 * mm2, t::cursor_I_mm4 * mm4};
+  p.E = t::E_GPa * 1e9;
+  p.poisson = t::poisson;
+  p.shear_coefficient = t::shear_coefficient;
+  p.yP = t::passive_base_y_mm * mm;
+  p.cursor_min = t::cursor_min_mm * mm;
+  p.cursor_max = t::cursor_max_mm * mm;
+  p.singular_sin_min = t::singularity_sin_min;
+  p.load_fx = t::load_Fx_N;
+  p.load_fy = t::load_Fy_N;
+  p.load_mz = t::load_Mz_Nm;
   return p;
 }
 
