@@ -256,3 +256,84 @@ TEST(Map, NestedInterruptGuardKeepsARequestedStop) {
   EXPECT_TRUE(InterruptGuard::requested());
   InterruptGuard::reset();
 }
+
+// A damaged folder is refused, not trusted: each damage a hostile user or a crash could leave.
+TEST(Map, ResumeAndReadBackRefuseDamagedFiles) {
+  const auto dir = scratch("damaged");
+  MapOptions o = small(dir);
+  const Config config = Config::defaults();
+  run_map(config, settings(config), o);
+  const std::string map_csv = read_file((dir / "map.csv").string());
+  const std::string timings = read_file((dir / "timings.csv").string());
+  std::vector<std::string> lines;
+  for (std::size_t a = 0, b; (b = map_csv.find('\n', a)) != std::string::npos; a = b + 1)
+    lines.push_back(map_csv.substr(a, b - a + 1));
+  const std::size_t nx = o.grid.x_mm.size();
+  auto joined = [&](const std::vector<std::string>& l) {
+    std::string s;
+    for (const auto& x : l) s += x;
+    return s;
+  };
+  std::vector<std::pair<std::string, std::string>> damaged;
+  damaged.push_back({"cut mid-line", map_csv.substr(0, map_csv.size() - 7)});
+  auto dup = lines;  // the first grid line twice, in place of the second
+  for (std::size_t k = 0; k < nx; ++k) dup[1 + nx + k] = dup[1 + k];
+  damaged.push_back({"duplicated block", joined(dup)});
+  auto rotated = lines;  // rows of the first grid line rotated by one
+  std::rotate(rotated.begin() + 1, rotated.begin() + 2, rotated.begin() + 1 + nx);
+  damaged.push_back({"rotated rows", joined(rotated)});
+  auto edited = lines;  // one error cell changed
+  const auto comma = edited[3].rfind(',');
+  const auto before = edited[3].rfind(',', comma - 1);
+  edited[3] = edited[3].substr(0, before + 1) + "0.5" + edited[3].substr(comma);
+  damaged.push_back({"edited derived cell", joined(edited)});
+  auto renamed = lines;
+  renamed[0].replace(0, 4, "X_mm");
+  damaged.push_back({"renamed header", joined(renamed)});
+
+  o.resume = true;
+  for (const auto& [what, text] : damaged) {
+    write_file_atomically((dir / "map.csv").string(), text);
+    EXPECT_THROW(run_map(config, settings(config), o), ReadError) << what;
+    EXPECT_THROW(read_map_folder(dir.string()), ReadError) << what;
+    EXPECT_EQ(read_file((dir / "map.csv").string()), text) << what << ": nothing rewritten";
+  }
+  write_file_atomically((dir / "map.csv").string(), map_csv);
+  write_file_atomically((dir / "timings.csv").string(), timings.substr(0, timings.size() - 3));
+  EXPECT_THROW(read_map_folder(dir.string()), ReadError) << "timings.csv cut";
+}
+
+// Writing a record and reading it back gives the same record, so a resumed or re-rendered map
+// is the map that was computed.
+TEST(Map, FolderReadBackHoldsTheSameRecords) {
+  const auto dir = scratch("readback");
+  const Config config = Config::defaults();
+  const auto r = run_map(config, settings(config), small(dir));
+  const MapFolder f = read_map_folder(dir.string());
+  ASSERT_EQ(f.map.poses.size(), r.map.poses.size());
+  EXPECT_TRUE(f.map.complete());
+  for (std::size_t k = 0; k < f.map.poses.size(); ++k) {
+    const auto& a = r.map.poses[k];
+    const auto& b = f.map.poses[k];
+    EXPECT_EQ(a.reason, b.reason);
+    for (int m = 0; m < 2; ++m)
+      for (int v = 0; v < 2; ++v) {
+        const auto &x = a.r[m][v], &y = b.r[m][v];
+        ASSERT_EQ(x.computed, y.computed) << k;
+        if (!x.computed) continue;
+        EXPECT_EQ(x.deflection, y.deflection);
+        EXPECT_EQ(x.frequencies_hz, y.frequencies_hz);
+        const int n = v == 0 ? 3 : 2;
+        for (int i = 0; i < n; ++i)
+          for (int j = i; j < n; ++j) EXPECT_EQ(x.compliance(i, j), y.compliance(i, j));
+        if (m == 1) {
+          EXPECT_EQ(x.matched_to_lumped, y.matched_to_lumped);
+          EXPECT_EQ(x.platform_share, y.platform_share);
+          EXPECT_EQ(x.dofs, y.dofs);
+        }
+      }
+    EXPECT_EQ(r.map.timing[k].ik_us, f.map.timing[k].ik_us);
+    const double fa = r.map.timing[k].fe_us[0], fb = f.map.timing[k].fe_us[0];
+    EXPECT_TRUE(fa == fb || (std::isnan(fa) && std::isnan(fb))) << fa << " " << fb;
+  }
+}

@@ -1,0 +1,111 @@
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "io/columns.hpp"
+#include "io/config.hpp"
+#include "io/csv.hpp"
+
+using namespace stiffmap;
+using namespace stiffmap::compare;
+using namespace stiffmap::io;
+
+namespace {
+
+std::vector<Selection> selections() {
+  std::vector<Selection> out;
+  for (int m = 1; m < 4; ++m)
+    for (int v = 1; v < 4; ++v) {
+      Selection s;
+      s.model[0] = m & 1, s.model[1] = m & 2, s.variant[0] = v & 1, s.variant[1] = v & 2;
+      out.push_back(s);
+    }
+  return out;
+}
+
+}  // namespace
+
+TEST(Columns, NamesAreUniqueAndEveryNumberHasAUnit) {
+  for (const auto& s : selections()) {
+    const MapTable t(s, 6, 0.16);
+    std::set<std::string> names;
+    for (const auto& c : t.columns()) {
+      EXPECT_TRUE(names.insert(c.name).second) << c.name;
+      if (c.kind != ColumnKind::Text) {
+        EXPECT_FALSE(c.unit.empty()) << c.name;
+      }
+    }
+  }
+}
+
+// A row read back and written again is the same text, for every selection and for reachable,
+// unreachable and failed poses: what --resume relies on to be byte-exact.
+TEST(Columns, RowsReadBackToTheSameText) {
+  const Settings st = settings(Config::defaults());
+  for (const auto& s : selections()) {
+    Evaluator ev(st, s);
+    const MapTable t(s, st.fe.modes, st.mech.link[5].length);
+    std::vector<PoseResult> poses = {ev.evaluate(0, 550), ev.evaluate(-200, 470, true),
+                                     ev.evaluate(0, 100)};
+    PoseResult failed = poses[0];
+    for (auto& r : failed.r[1]) {
+      r.computed = false;
+      r.error = "K_r singular, at node 3 (u_y)";  // a comma, as a solver message may hold
+    }
+    if (s.model[1]) poses.push_back(failed);
+    for (const auto& p : poses) {
+      const std::string row = t.row(p);
+      const auto csv = parse_csv(t.header() + "\n" + row + "\n");
+      const PoseResult back = t.read(csv.rows.at(0), "map.csv", 2);
+      EXPECT_EQ(t.row(back), row);
+    }
+  }
+}
+
+TEST(Columns, ADamagedRowIsRefusedWithFileLineAndColumn) {
+  const Settings st = settings(Config::defaults());
+  const Selection s;
+  Evaluator ev(st, s);
+  const MapTable t(s, st.fe.modes, st.mech.link[5].length);
+  const std::string row = t.row(ev.evaluate(0, 550));
+  auto cells = parse_csv(t.header() + "\n" + row + "\n").rows.at(0);
+  const auto names = t.names();
+  const auto at = [&](const std::string& n) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin());
+  };
+  auto expect_refused = [&](std::vector<std::string> c, const std::string& needle) {
+    try {
+      t.read(c, "dir/map.csv", 7);
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const ReadError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("dir/map.csv line 7"), std::string::npos) << m;
+      EXPECT_NE(m.find(needle), std::string::npos) << m;
+    }
+  };
+  auto c = cells;
+  c[at("err_passive_f1_rel")] = "0.25";
+  expect_refused(c, "err_passive_f1_rel");
+  c = cells;
+  c[at("fe_passive_f1_hz")] = "12Hz";
+  expect_refused(c, "fe_passive_f1_hz");
+  c = cells;
+  c[at("reason")] = "somewhere";
+  expect_refused(c, "somewhere");
+  c = cells;
+  c.pop_back();
+  expect_refused(c, "cells");
+}
+
+TEST(Columns, TimingRowsReadBackToTheSameText) {
+  const Selection s;
+  const TimingTable t(s);
+  PoseTiming p;
+  p.ik_us = 1.0 / 3;
+  p.lumped_us[0] = 0.7;
+  p.fe_us[1] = std::numeric_limits<double>::quiet_NaN();
+  p.stage_us[0][4] = 112.25;
+  const std::string row = t.row(-12.5, 450, p);
+  const auto csv = parse_csv(t.header() + "\n" + row + "\n");
+  EXPECT_EQ(t.row(-12.5, 450, t.read(csv.rows.at(0), "timings.csv", 2)), row);
+}
