@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
+#include "jobs/runner.hpp"
 #include "jobs/converge.hpp"
 #include "jobs/progress.hpp"
 
@@ -43,9 +44,7 @@ int run_converge(const io::Config& config, const compare::Settings& settings,
     if (args.repeats < 1)
       throw std::invalid_argument("--repeats " + std::to_string(args.repeats) +
                                   ": must be at least 1");
-    if (args.threads < 0)
-      throw std::invalid_argument("--threads " + std::to_string(args.threads) +
-                                  ": must be 0 (all cores) or more");
+    (void)jobs::threads_for(args.threads);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap converge: error: " << e.what() << "\n";
     return kExitBadInput;

@@ -4,6 +4,7 @@
 #include "app/commands.hpp"
 #include "io/columns.hpp"
 #include "jobs/map.hpp"
+#include "jobs/runner.hpp"
 
 namespace stiffmap::app {
 namespace {
@@ -51,6 +52,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
   try {
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
     o.selection = parse_selection(args.models, args.variants);
+    (void)jobs::threads_for(args.threads);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
     return kExitBadInput;

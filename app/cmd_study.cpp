@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
+#include "jobs/runner.hpp"
 #include "io/csv.hpp"
 #include "jobs/study.hpp"
 
@@ -19,9 +20,7 @@ int run_study(const io::Config& config, const compare::Settings&, const StudyArg
       throw std::invalid_argument("--step " + std::to_string(args.step_mm) +
                                   ": must be a positive number of mm, e.g. --step 25");
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
-    if (args.threads < 0)
-      throw std::invalid_argument("--threads " + std::to_string(args.threads) +
-                                  ": must be 0 (all cores) or more");
+    (void)jobs::threads_for(args.threads);
   } catch (const io::ConfigError& e) {
     std::cerr << "stiffmap study: error: " << e.what() << "\n";
     return kExitBadInput;

@@ -1,4 +1,5 @@
 #include "jobs/study.hpp"
+#include "jobs/runner.hpp"
 
 #include <omp.h>
 
@@ -254,7 +255,7 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   if (o.values.empty()) throw std::invalid_argument("--values/--scale: no values to study");
   const auto t_start = Clock::now();
   const fs::path dir(o.out_dir);
-  const int threads = o.threads > 0 ? o.threads : omp_get_num_procs();
+  const int threads = threads_for(o.threads);
   const std::vector<std::string> metrics = metric_columns();
   std::vector<std::string> cols = {"index", "key", "value", "multiplier", "folder"};
   cols.insert(cols.end(), metrics.begin(), metrics.end());
