@@ -133,6 +133,11 @@ void evaluate(const Model& model, Data& data, Variant variant) {
   }
 }
 
+void evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
+  if (&pose != &data.mech) data.mech = pose;
+  evaluate(model, data, variant);
+}
+
 mechanism::Reason evaluate(const Model& model, Data& data, const mechanism::Pose& pose) {
   const mechanism::Reason r = mechanism::workspace_check(model.mech, data.mech, pose);
   if (r != mechanism::Reason::Reachable) return r;

@@ -9,10 +9,11 @@
 #include "lumped/options.hpp"
 #include "mechanism/kinematics.hpp"
 #include "mechanism/model.hpp"
+#include "mechanism/variant.hpp"
 
 namespace stiffmap::lumped {
 
-enum class Variant { Passive, NoPassive };
+using mechanism::Variant;
 
 // Everything one variant computes at a pose, fixed-size: evaluating allocates nothing.
 // SI; the pose vector is (x_B m, y_B m[, theta_B rad]), loads (F_x N, F_y N[, M_z N m]).
@@ -64,6 +65,9 @@ struct Data {
 mechanism::Reason evaluate(const Model& model, Data& data, const mechanism::Pose& pose);
 // One variant on data.mech, which must hold a Reachable pose.
 void evaluate(const Model& model, Data& data, Variant variant);
+// One variant at a pose whose inverse kinematics the caller has solved (`pose` Reachable, e.g.
+// from mechanism::workspace_check): copied into data.mech (no heap memory), then evaluated.
+void evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant);
 
 // Deflection at B under any load (see Result for units).
 inline Eigen::Vector3d deflection(const PassiveResult& r, const Eigen::Vector3d& load) {
