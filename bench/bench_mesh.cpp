@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "compare/evaluate.hpp"
 #include "mechanism/kinematics.hpp"
 #include "mesh/model.hpp"
 
@@ -19,13 +20,6 @@ std::vector<mechanism::Pose> row_poses(const mechanism::Model& m) {
     if (mechanism::workspace_check(m, d, {x * 1e-3, 0.55, 0}) == mechanism::Reason::Reachable)
       out.push_back({x * 1e-3, 0.55, 0});
   return out;
-}
-
-void prepare(const mesh::Model& model, mesh::Data& data, const mechanism::Pose& pose) {
-  mechanism::workspace_check(model.mech, data.mech, pose);
-  data.consistent.mech = data.mech;
-  lumped::evaluate(model.consistent, data.consistent, mesh::Variant::Passive);
-  lumped::evaluate(model.consistent, data.consistent, mesh::Variant::NoPassive);
 }
 
 void report(benchmark::State& state, const mesh::Seconds& sum, const mesh::Result& r) {
@@ -47,26 +41,26 @@ void add(mesh::Seconds& a, const mesh::Seconds& b) {
   a.eigen += b.eigen;
 }
 
-// One variant (0 passive, 1 no passive), the FE part only (mechanism and lumped evaluated outside
+// One variant (0 passive, 1 no passive), the FE part only (the inverse kinematics solved outside
 // the timed region).
 void BM_Variant(benchmark::State& state) {
   const auto variant = state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive;
   const bool reuse = state.range(1) != 0;
   const mesh::Model model(mechanism::table1());
   const auto poses = row_poses(model.mech);
-  std::vector<mesh::Data> prepared(poses.size());
-  for (std::size_t i = 0; i < poses.size(); ++i) prepare(model, prepared[i], poses[i]);
+  std::vector<mechanism::Data> prepared(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    mechanism::workspace_check(model.mech, prepared[i], poses[i]);
   mesh::Data data;
   mesh::Seconds sum;
   std::size_t i = 0;
   for (auto _ : state) {
-    state.PauseTiming();
-    const mesh::Data& p = prepared[i];
-    if (!reuse) data = mesh::Data{};
-    data.mech = p.mech;
-    data.consistent = p.consistent;
-    state.ResumeTiming();
-    const fem::Status s = mesh::evaluate(model, data, variant, p.consistent);
+    if (!reuse) {
+      state.PauseTiming();
+      data = mesh::Data{};
+      state.ResumeTiming();
+    }
+    const fem::Status s = mesh::evaluate(model, data, prepared[i], variant);
     if (!s.ok()) state.SkipWithError(s.message.c_str());
     add(sum, data.result(variant).seconds);
     i = (i + 1) % poses.size();
@@ -81,14 +75,16 @@ BENCHMARK(BM_Variant)
     ->ArgNames({"variant", "reuse"})
     ->Unit(benchmark::kMicrosecond);
 
-// The whole pose as the map calls it: workspace check, lumped (both readings), both FE variants.
+// The whole pose as the map calls it (compare::Evaluator, warm): the inverse kinematics once, the
+// lumped model (both variants, and the consistent reading for the pairing), both FE variants and
+// their pairing with the lumped modes.
 void BM_Pose(benchmark::State& state) {
-  const mesh::Model model(mechanism::table1());
-  const auto poses = row_poses(model.mech);
-  mesh::Data data;
+  const compare::Settings settings{mechanism::table1(), {}, {}};
+  compare::Evaluator ev(settings, {});
+  const auto poses = row_poses(mechanism::Model(settings.mech));
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(mesh::evaluate(model, data, poses[i]));
+    benchmark::DoNotOptimize(ev.evaluate(poses[i].x * 1e3, poses[i].y * 1e3, true));
     i = (i + 1) % poses.size();
   }
 }

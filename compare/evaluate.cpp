@@ -4,8 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#include "compare/pairing.hpp"
 #include "lumped/model.hpp"
 #include "mechanism/kinematics.hpp"
+#include "mechanism/variant.hpp"
 #include "mesh/model.hpp"
 
 namespace stiffmap::compare {
@@ -15,22 +17,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// A lumped evaluation takes about a microsecond: repeat it until the total is well above the
-// clock's resolution and overhead, and report the mean.
-template <class F>
-double timed_mean(F&& f) {
-  constexpr double min_total = 20e-6;
-  int n = 0;
-  const auto t0 = Clock::now();
-  double total = 0;
-  do {
-    f();
-    ++n;
-    total = seconds_since(t0);
-  } while (total < min_total && n < 1000);
-  return total / n;
 }
 
 template <class R>
@@ -46,7 +32,7 @@ void copy_lumped(const R& res, VariantResult& out) {
   out.platform_modes.topRows(n) = res.modes;
 }
 
-void copy_fe(const mesh::Result& res, VariantResult& out) {
+void copy_fe(const mesh::Result& res, const Pairing& pairing, VariantResult& out) {
   if (!res.status.ok()) {
     out.computed = false;
     out.error = res.status.message.empty() ? fem::to_string(res.status.code) : res.status.message;
@@ -57,9 +43,10 @@ void copy_fe(const mesh::Result& res, VariantResult& out) {
   out.compliance = res.compliance;
   out.frequencies_hz = res.frequencies_hz;
   out.platform_modes = res.platform_modes;
-  out.platform_share = res.platform_share;
-  out.matched_to_lumped = res.matched_to_lumped;
-  out.mac = res.mac;
+  out.member_energy = res.member_energy;
+  out.platform_share = pairing.platform_share;
+  out.matched_to_lumped = pairing.matched_to_lumped;
+  out.mac = pairing.mac;
   out.dofs = res.dofs;
   out.elements = res.elements;
   out.stages = {res.seconds.mesh, res.seconds.assemble, res.seconds.factor, res.seconds.statics,
@@ -67,18 +54,30 @@ void copy_fe(const mesh::Result& res, VariantResult& out) {
   out.seconds = res.seconds.total();
 }
 
+mechanism::Variant variant_of(VariantKind v) {
+  return v == VariantKind::Passive ? mechanism::Variant::Passive : mechanism::Variant::NoPassive;
+}
+
 }  // namespace
 
 struct Evaluator::Impl {
   Impl(const Settings& s, Selection sel)
-      : settings(s), selection(sel), lumped(s.mech, s.lumped), fe(s.mech, s.fe, s.lumped) {}
+      : settings(s),
+        selection(sel),
+        lumped(s.mech, s.lumped),
+        consistent(s.mech, lumped::Options{lumped::PassiveInertia::Consistent}),
+        fe(s.mech, s.fe) {}
 
   Settings settings;
   Selection selection;
-  lumped::Model lumped;
+  lumped::Model lumped;      // the caller's reading (settings.lumped): results, MAC weighting
+  lumped::Model consistent;  // the consistent reading: the FE modes' platform share
+  mechanism::Data mech;      // the pose's inverse kinematics, solved once
   lumped::Data lumped_data;
+  lumped::Data consistent_data;
   mesh::Model fe;
   mesh::Data fe_data;
+  Pairing pairing;
 };
 
 double relative(double a, double b) {
@@ -100,40 +99,45 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
   out.y_mm = y_mm;
   const mechanism::Pose pose{x_mm * 1e-3, y_mm * 1e-3, 0.0};
   const auto t0 = Clock::now();
-  out.reason = mechanism::workspace_check(m.lumped.mech, m.lumped_data.mech, pose);
+  out.reason = mechanism::workspace_check(m.lumped.mech, m.mech, pose);
   out.ik_seconds = seconds_since(t0);
   if (out.reason != mechanism::Reason::Reachable) return out;
-  const auto& md = m.lumped_data.mech;
+  const mechanism::Data& md = m.mech;
   out.joints = {md.q1, md.q2, md.phi, md.cursor_length};
 
+  // Every model below works on md: the inverse kinematics is not solved again.
+  bool lumped_done[2] = {false, false};
   if (m.selection.model[0]) {
-    if (m.selection.variant[0]) {
-      auto& r = out.at(ModelKind::Lumped, VariantKind::Passive);
-      r.seconds =
-          timed_mean([&] { lumped::evaluate(m.lumped, m.lumped_data, lumped::Variant::Passive); });
-      copy_lumped(m.lumped_data.passive, r);
-      r.k7 = m.lumped_data.k7;
-    }
-    if (m.selection.variant[1]) {
-      auto& r = out.at(ModelKind::Lumped, VariantKind::NoPassive);
-      r.seconds = timed_mean(
-          [&] { lumped::evaluate(m.lumped, m.lumped_data, lumped::Variant::NoPassive); });
-      copy_lumped(m.lumped_data.no_passive, r);
+    for (int v = 0; v < 2; ++v) {
+      if (!m.selection.variant[v]) continue;
+      auto& r = out.r[0][v];
+      const auto t = Clock::now();
+      lumped::evaluate(m.lumped, m.lumped_data, md, variant_of(static_cast<VariantKind>(v)));
+      r.seconds = seconds_since(t);
+      if (v == 0) {
+        copy_lumped(m.lumped_data.passive, r);
+        r.k7 = m.lumped_data.k7;
+      } else {
+        copy_lumped(m.lumped_data.no_passive, r);
+      }
+      lumped_done[v] = true;
     }
   }
   if (m.selection.model[1]) {
-    // The MAC pairs FE modes with the lumped modes of this pose: both variants are needed
-    // even when only the FE columns are asked for.
-    if (!m.selection.model[0]) lumped::evaluate(m.lumped, m.lumped_data, pose);
-    auto& fd = m.fe_data;
-    fd.mech = m.lumped_data.mech;
-    lumped::evaluate(m.fe.consistent, fd.consistent, pose);
-    const lumped::Variant lv[2] = {lumped::Variant::Passive, lumped::Variant::NoPassive};
+    // The pairing needs the lumped modes of this pose in the caller's reading (MAC weighting)
+    // and in the consistent one (platform share), even when only the FE columns are asked for.
+    const bool same_reading =
+        m.settings.lumped.passive_inertia == lumped::PassiveInertia::Consistent;
     for (int v = 0; v < 2; ++v) {
       if (!m.selection.variant[v]) continue;
-      if (!warm) fd.mesh(lv[v]).clear_warm_start();
-      (void)mesh::evaluate(m.fe, fd, lv[v], m.lumped_data);
-      copy_fe(fd.result(lv[v]), out.r[1][v]);
+      const mechanism::Variant mv = variant_of(static_cast<VariantKind>(v));
+      if (!lumped_done[v]) lumped::evaluate(m.lumped, m.lumped_data, md, mv);
+      const lumped::Data& cons = same_reading ? m.lumped_data : m.consistent_data;
+      if (!same_reading) lumped::evaluate(m.consistent, m.consistent_data, md, mv);
+      if (!warm) m.fe_data.mesh(mv).clear_warm_start();
+      const fem::Status st = mesh::evaluate(m.fe, m.fe_data, md, mv);
+      if (st.ok()) pair(m.lumped_data, cons, mv, m.fe_data.result(mv).platform_modes, m.pairing);
+      copy_fe(m.fe_data.result(mv), m.pairing, out.r[1][v]);
     }
   }
   return out;
@@ -141,8 +145,7 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
 
 Evaluator::FeShape Evaluator::fe_shape(VariantKind v) const {
   FeShape s;
-  const auto& mesh = impl_->fe_data.mesh(v == VariantKind::Passive ? lumped::Variant::Passive
-                                                                   : lumped::Variant::NoPassive);
+  const auto& mesh = impl_->fe_data.mesh(variant_of(v));
   if (!mesh.built()) return s;
   for (const auto& n : mesh.fem_model().nodes()) s.nodes.emplace_back(n.x, n.y);
   for (const auto& b : mesh.fem_model().beams()) s.elements.emplace_back(b.n1, b.n2);

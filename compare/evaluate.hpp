@@ -43,6 +43,10 @@ struct VariantResult {
   std::vector<int> matched_to_lumped;
   std::vector<double> mac;
   std::vector<double> platform_share;
+  // FE only: (members + 1) x modes, the share of each mode's kinetic energy carried by each
+  // member's elements, rows in mesh::Member order, the last the point masses (the rigid
+  // platform); each column sums to 1 (mesh::Result::member_energy).
+  Eigen::MatrixXd member_energy;
   int dofs = 0;
   int elements = 0;
   double k7 = 0;  // lumped passive only, N m/rad

@@ -10,6 +10,7 @@
 #include <limits>
 #include <sstream>
 
+#include "fem/element.hpp"
 #include "mechanism/kinematics.hpp"
 #include "mechanism/model.hpp"
 
@@ -141,12 +142,12 @@ std::vector<KeyDef> make_registry() {
       Check::NonNegative, [=](Settings& s, double v) { s.fe.element_length = v * mm; });
   choice("fe.element", "euler-bernoulli", {"euler-bernoulli", "timoshenko"}, "beam theory",
          [](Settings& s, const std::string& v) {
-           s.fe.element = v == "timoshenko" ? mesh::ElementType::Timoshenko
-                                            : mesh::ElementType::EulerBernoulli;
+           s.fe.element =
+               v == "timoshenko" ? fem::BeamTheory::Timoshenko : fem::BeamTheory::EulerBernoulli;
          });
   choice("fe.mass", "consistent", {"consistent", "lumped"}, "element mass matrix",
          [](Settings& s, const std::string& v) {
-           s.fe.mass = v == "lumped" ? mesh::MassType::Lumped : mesh::MassType::Consistent;
+           s.fe.mass = v == "lumped" ? fem::MassKind::Lumped : fem::MassKind::Consistent;
          });
   choice("fe.cursor", "rigid", {"rigid", "beam"}, "cursor model (beam: links.cursor section)",
          [](Settings& s, const std::string& v) {

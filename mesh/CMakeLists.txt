@@ -1,1 +1,1 @@
-stiffmap_module(mesh DEPS mechanism lumped fem)
+stiffmap_module(mesh DEPS mechanism fem)

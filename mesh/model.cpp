@@ -1,11 +1,14 @@
 #include "mesh/model.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 
+#include "fem/element.hpp"
 #include "mechanism/kinematics.hpp"
 
 namespace stiffmap::mesh {
@@ -79,13 +82,8 @@ int link_of(Member m) {
   return 0;
 }
 
-Model::Model(const mechanism::Params& p, const Options& o, const lumped::Options& lo)
-    : mech(p),
-      options(o),
-      lumped(p, lo),
-      consistent(p, lumped::Options{lumped::PassiveInertia::Consistent}),
-      load(p.load_fx, p.load_fy, p.load_mz),
-      sections_(make_sections(p)) {
+Model::Model(const mechanism::Params& p, const Options& o)
+    : mech(p), options(o), load(p.load_fx, p.load_fy, p.load_mz), sections_(make_sections(p)) {
   if (o.elements_per_link < 1) throw std::invalid_argument("fe.elements_per_link must be >= 1");
   if (!(o.element_length >= 0) || !std::isfinite(o.element_length))
     throw std::invalid_argument("fe.element_length must be >= 0 and finite");
@@ -127,9 +125,7 @@ struct Access {
   // Member from node a (at pa) to pb in n elements; its last node is `end` if given, else new.
   int member(Member id, int a, const Vec2& pa, const Vec2& pb, int n, int end = -1) {
     int prev = a;
-    const fem::BeamTheory theory = model.options.element == ElementType::Timoshenko
-                                       ? fem::BeamTheory::Timoshenko
-                                       : fem::BeamTheory::EulerBernoulli;
+    const fem::BeamTheory theory = model.options.element;
     for (int i = 1; i <= n; ++i) {
       const int cur = (i == n && end >= 0) ? end : node(pa + (pb - pa) * (double(i) / n));
       if (build) {
@@ -155,7 +151,7 @@ struct Access {
     const auto count = [&](Member id) { return counts[static_cast<int>(id)]; };
     if (build) {
       f = fem::Model{};
-      f.mass_kind = o.mass == MassType::Lumped ? fem::MassKind::Lumped : fem::MassKind::Consistent;
+      f.mass_kind = o.mass;
       m.positions_.clear();
       m.members_.clear();
       m.ends_.assign(kMemberCount, {-1, -1});
@@ -285,13 +281,48 @@ struct Access {
       m.system_ = std::make_unique<fem::System>(m.fem_);
   }
 
-  template <class R>
-  static fem::Status solve(const Model& model, Data& data, Variant v, const R& lum, const R& cons) {
-    constexpr int N = R::dof;
-    Mesh& m = data.mesh(v);
-    Result& res = data.result(v);
+  // Share of each mode's kinetic energy per member: phi_e^T M_e phi_e with fem's element mass
+  // matrix M_e = R^T M_local R (R the element's rotation), evaluated as (R phi_e)^T M_local
+  // (R phi_e); the point masses into the last row. Fixed-size temporaries: no allocation once
+  // res.member_energy has its size.
+  static void member_energy(const Mesh& m, int k, Result& res) {
+    res.member_energy.setZero(kMemberCount + 1, k);
+    const fem::Model& f = m.fem_;
+    const Eigen::MatrixXd& phi = m.modes_full_;
+    for (std::size_t e = 0; e < f.beams().size(); ++e) {
+      const fem::Beam& b = f.beams()[e];
+      const fem::Node& p = f.nodes()[b.n1];
+      const fem::Node& q = f.nodes()[b.n2];
+      const double dx = q.x - p.x, dy = q.y - p.y, L = std::hypot(dx, dy);
+      const double c = dx / L, s = dy / L;
+      const fem::Matrix6 Ml = fem::local_mass(f.sections()[b.section], L, b.theory, f.mass_kind);
+      const int d1 = f.dof(b.n1, fem::Dof::Ux), d2 = f.dof(b.n2, fem::Dof::Ux);
+      const int row = static_cast<int>(m.members_[e]);
+      for (int j = 0; j < k; ++j) {
+        Eigen::Matrix<double, 6, 1> u;
+        for (const auto& [o, d] : {std::pair{0, d1}, std::pair{3, d2}}) {
+          const double ux = phi(d, j), uy = phi(d + 1, j);
+          u(o) = c * ux + s * uy;
+          u(o + 1) = -s * ux + c * uy;
+          u(o + 2) = phi(d + 2, j);
+        }
+        res.member_energy(row, j) += u.dot(Ml * u);
+      }
+    }
+    for (const fem::PointMass& pm : f.point_masses()) {
+      const int d = f.dof(pm.node, fem::Dof::Ux);
+      for (int j = 0; j < k; ++j)
+        res.member_energy(kPointMassRow, j) +=
+            pm.m * (phi(d, j) * phi(d, j) + phi(d + 1, j) * phi(d + 1, j)) +
+            pm.J * phi(d + 2, j) * phi(d + 2, j);
+    }
+  }
+
+  template <int N>
+  static fem::Status solve(const Model& model, Mesh& m, Result& res, const mechanism::Data& md,
+                           Variant v) {
     Clock::time_point t = Clock::now();
-    res.reused = mesh(model, data.mech, v, m);
+    res.reused = mesh(model, md, v, m);
     res.seconds.mesh = seconds_since(t);
 
     if (res.reused) {
@@ -314,12 +345,8 @@ struct Access {
     res.stiffness.setZero();
     res.deflection.setZero();
     res.frequencies_hz.clear();
-    res.platform_share.clear();
     res.platform_modes.setZero();
-    res.mac_matrix.setZero();
-    res.participation.setZero();
-    res.matched_to_lumped.assign(N, -1);
-    res.mac.assign(N, 0.0);
+    res.member_energy.setZero();
     res.seconds.statics = res.seconds.eigen = 0;
 
     res.status = m.statics_.factorize(sys);
@@ -360,84 +387,22 @@ struct Access {
     res.platform_modes.setZero(3, k);
     res.platform_modes.topRows<N>() = m.modes_full_.block(dB, 0, N, k);
     res.frequencies_hz.resize(k);
-    res.platform_share.resize(k);
-    res.mac_matrix.resize(N, k);
-    res.participation.resize(N, k);
-    for (int i = 0; i < k; ++i) {
+    for (int i = 0; i < k; ++i)
       res.frequencies_hz[i] = std::sqrt(m.modes_.eigenvalues(i)) / (2 * std::numbers::pi);
-      const Eigen::Matrix<double, N, 1> phi = res.platform_modes.col(i).head<N>();
-      res.platform_share[i] = phi.dot(cons.Mx * phi);
-      const double ff = phi.dot(lum.Mx * phi);
-      for (int l = 0; l < N; ++l) {
-        const Eigen::Matrix<double, N, 1> pl = lum.modes.col(l);
-        const double num = pl.dot(lum.Mx * phi), ll = pl.dot(lum.Mx * pl);
-        res.mac_matrix(l, i) = ll * ff > 0 ? num * num / (ll * ff) : 0.0;
-        res.participation(l, i) = ll > 0 ? num * num / ll : 0.0;
-      }
-    }
-    res.matched_to_lumped = pair_modes(res.participation, kMinParticipation);
-    for (int l = 0; l < N; ++l)
-      res.mac[l] = res.matched_to_lumped[l] >= 0 ? res.mac_matrix(l, res.matched_to_lumped[l]) : 0;
+    member_energy(m, k, res);
     res.seconds.eigen = seconds_since(t);
     return res.status;
   }
 };
 
-double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& W) {
-  const double num = a.dot(W * b);
-  const double den = a.dot(W * a) * b.dot(W * b);
-  return den > 0 ? num * num / den : 0.0;
+void build_mesh(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
+  Access::build_only(model, pose, variant, data.mesh(variant));
 }
 
-std::vector<int> pair_modes(const Eigen::MatrixXd& score, double min_score) {
-  const int rows = static_cast<int>(score.rows()), cols = static_cast<int>(score.cols());
-  std::vector<int> match(rows, -1);
-  std::vector<bool> used(cols, false);
-  for (int assigned = 0; assigned < std::min(rows, cols); ++assigned) {
-    int bi = -1, bj = -1;
-    double best = -1;
-    for (int i = 0; i < rows; ++i) {
-      if (match[i] >= 0) continue;
-      for (int j = 0; j < cols; ++j)
-        if (!used[j] && score(i, j) > best) best = score(i, j), bi = i, bj = j;
-    }
-    if (best < min_score) break;
-    match[bi] = bj;
-    used[bj] = true;
-  }
-  return match;
-}
-
-void build_mesh(const Model& model, Data& data, Variant variant) {
-  Access::build_only(model, data.mech, variant, data.mesh(variant));
-}
-
-fem::Status evaluate(const Model& model, Data& data, Variant variant, const lumped::Data& lumped) {
+fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
   if (variant == Variant::Passive)
-    return Access::solve(model, data, variant, lumped.passive, data.consistent.passive);
-  return Access::solve(model, data, variant, lumped.no_passive, data.consistent.no_passive);
-}
-
-mechanism::Reason evaluate(const Model& model, Data& data, const mechanism::Pose& pose,
-                           const lumped::Data* lumped) {
-  const mechanism::Reason r = mechanism::workspace_check(model.mech, data.mech, pose);
-  if (r != mechanism::Reason::Reachable) return r;
-  data.consistent.mech = data.mech;
-  lumped::evaluate(model.consistent, data.consistent, Variant::Passive);
-  lumped::evaluate(model.consistent, data.consistent, Variant::NoPassive);
-  if (!lumped) {
-    if (model.lumped.options.passive_inertia == lumped::PassiveInertia::Consistent) {
-      lumped = &data.consistent;
-    } else {
-      data.lumped.mech = data.mech;
-      lumped::evaluate(model.lumped, data.lumped, Variant::Passive);
-      lumped::evaluate(model.lumped, data.lumped, Variant::NoPassive);
-      lumped = &data.lumped;
-    }
-  }
-  (void)evaluate(model, data, Variant::Passive, *lumped);
-  (void)evaluate(model, data, Variant::NoPassive, *lumped);
-  return r;
+    return Access::solve<3>(model, data.mesh(variant), data.result(variant), pose, variant);
+  return Access::solve<2>(model, data.mesh(variant), data.result(variant), pose, variant);
 }
 
 }  // namespace stiffmap::mesh

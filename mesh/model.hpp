@@ -2,7 +2,8 @@
 // The finite-element reference model of the 2RSS+PPaP mechanism (MODEL.md, "FE reference
 // model"), remeshed at every pose: beam elements for every member, the supports, pins, the
 // slider at C6 and the rigid platform as fem/ constraints; static compliance and the lowest
-// modes read at B, paired with the lumped modes. See docs/mesh.md.
+// modes read at B, and each mode's kinetic energy per member. It knows nothing of the lumped
+// model it checks (the pairing with lumped modes is compare/pairing.hpp). See docs/mesh.md.
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -14,13 +15,13 @@
 #include "fem/static_solver.hpp"
 #include "fem/status.hpp"
 #include "fem/system.hpp"
-#include "lumped/model.hpp"
 #include "mechanism/model.hpp"
+#include "mechanism/variant.hpp"
 #include "mesh/options.hpp"
 
 namespace stiffmap::mesh {
 
-using lumped::Variant;
+using mechanism::Variant;
 
 // The member an element belongs to (for drawing and for tests).
 enum class Member : std::uint8_t {
@@ -36,6 +37,9 @@ enum class Member : std::uint8_t {
   Platform,  // B2 -> B -> B1, only when options.platform == Beam
 };
 inline constexpr int kMemberCount = 10;
+// Row of Result::member_energy after the members': the point masses (the rigid platform's m5
+// and J at B; rigid bodies and the rigid cursor carry no mass of their own).
+inline constexpr int kPointMassRow = kMemberCount;
 
 // The paper's link number (1..8) a member belongs to: the coupler halves are link 6, the cursor
 // and the platform link 5.
@@ -62,35 +66,28 @@ struct Result {
   Eigen::Matrix3d compliance = Eigen::Matrix3d::Zero();  // columns: unit F_x, F_y, M_z at B
   Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero();   // inverse of the used block
   std::vector<double> frequencies_hz;                    // k, ascending
-  Eigen::MatrixXd platform_modes;      // 3 x k: B's motion in each M-normalised mode
-  std::vector<double> platform_share;  // k: phi_B^T M_x(consistent) phi_B, ~1 global, ~0 local
-  Eigen::MatrixXd mac_matrix;          // N x k: lumped mode i vs FE mode j, M_x-weighted
-  // N x k: (phi_L,i^T M_x phi_B,j)^2 / (phi_L,i^T M_x phi_L,i) = MAC_ij times FE mode j's modal
-  // mass in platform motion; the pairing score (MAC alone cannot tell a local link mode whose
-  // small motion at B happens to point along a lumped mode from the global mode, docs/mesh.md).
-  Eigen::MatrixXd participation;
-  std::vector<int> matched_to_lumped;  // N: FE mode paired with lumped mode i, -1 if none
-  std::vector<double> mac;             // N: MAC of that pair (0 if none)
-  int dofs = 0;                        // reduced unknowns
-  int full_dofs = 0;                   // 3 per node
+  Eigen::MatrixXd platform_modes;  // 3 x k: B's motion in each M-normalised mode
+  // (kMemberCount + 1) x k: the share of mode j's kinetic energy (phi^T M phi = 1) carried by
+  // the elements of member m (sum of phi_e^T M_e phi_e), row static_cast<int>(m); the last row
+  // (kPointMassRow) is the point masses'. Each column sums to 1 up to round-off. A member
+  // without elements in this variant or configuration has a zero row.
+  Eigen::MatrixXd member_energy;
+  int dofs = 0;       // reduced unknowns
+  int full_dofs = 0;  // 3 per node
   int nodes = 0;
   int elements = 0;
   bool reused = false;  // the previous pose's topology, pattern and symbolic analysis reused
   Seconds seconds;
 };
 
-// Immutable, built once: the mechanism, the lumped model in the reading used for the MAC
-// weighting, the lumped model in the consistent reading (platform share), the sections.
+// Immutable, built once: the mechanism, the options, the sections, the load.
 class Model {
  public:
-  explicit Model(const mechanism::Params& p, const Options& options = {},
-                 const lumped::Options& lumped_options = {});
+  explicit Model(const mechanism::Params& p, const Options& options = {});
 
   const mechanism::Model mech;
   const Options options;
-  const lumped::Model lumped;      // the caller's reading: MAC weighting
-  const lumped::Model consistent;  // the consistent reading: platform share
-  const Eigen::Vector3d load;      // (F_x N, F_y N, M_z N m) at B
+  const Eigen::Vector3d load;  // (F_x N, F_y N, M_z N m) at B
 
   // Elements of a member of this length (elements_per_link, or ceil(length / element_length)).
   int elements_for(double length) const;
@@ -149,11 +146,8 @@ class Mesh {
   int slider_ = -1;
 };
 
-// Per-thread workspace: everything one pose computes, reused pose after pose.
+// Per-thread workspace: one Mesh and one Result per variant, reused pose after pose.
 struct Data {
-  mechanism::Data mech;
-  lumped::Data lumped;      // the caller's reading, when evaluate() computes it itself
-  lumped::Data consistent;  // the consistent reading (platform share)
   Mesh passive, no_passive;
   Result result_passive, result_no_passive;
 
@@ -165,32 +159,12 @@ struct Data {
   }
 };
 
-// workspace_check() of the pose; when Reachable, both variants. `lumped` is the caller's lumped
-// evaluation at the same pose (its modes and M_x weight the MAC); null: evaluate() computes it
-// with model.lumped into data.lumped. Returns the reason; a singular FE system is reported in
-// data.result(v).status, never thrown.
-mechanism::Reason evaluate(const Model& model, Data& data, const mechanism::Pose& pose,
-                           const lumped::Data* lumped = nullptr);
+// One variant at `pose`, whose inverse kinematics the caller has solved (a Reachable
+// mechanism::workspace_check; nothing is solved again here). Fills data.result(variant) and
+// returns its status: a singular FE system is reported there, never thrown.
+fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant);
 
-// One variant at data.mech (a Reachable pose, data.consistent evaluated at it), lumped at the
-// same pose. Returns data.result(variant).status.
-fem::Status evaluate(const Model& model, Data& data, Variant variant, const lumped::Data& lumped);
-
-// Only the mesh of one variant at data.mech (no solve): for drawing and for tests.
-void build_mesh(const Model& model, Data& data, Variant variant);
-
-// M_x-weighted modal assurance: (a^T W b)^2 / ((a^T W a)(b^T W b)).
-double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& W);
-
-// Greedy pairing by descending score (Result::participation), each FE mode (column) used at most
-// once, pairs scoring below min_score left out: for each lumped mode (row) the FE mode paired
-// with it, or -1.
-std::vector<int> pair_modes(const Eigen::MatrixXd& score, double min_score = 0.0);
-
-// A lumped mode is paired only with an FE mode carrying more than half of its modal mass: since
-// the participations of one lumped mode over all FE modes sum to about 1, at most one FE mode
-// can, and a lumped mode whose counterpart lies above the k computed modes stays unpaired (-1)
-// instead of being given a wrong one.
-inline constexpr double kMinParticipation = 0.5;
+// Only the mesh of one variant at `pose` (no solve): for drawing and for tests.
+void build_mesh(const Model& model, Data& data, const mechanism::Data& pose, Variant variant);
 
 }  // namespace stiffmap::mesh

@@ -1,16 +1,15 @@
 #pragma once
+#include "fem/element.hpp"
 
 namespace stiffmap::mesh {
 
-enum class ElementType { EulerBernoulli, Timoshenko };
-enum class MassType { Consistent, Lumped };
 enum class MemberModel { Rigid, Beam };
 
 struct Options {
   int elements_per_link = 8;
   double element_length = 0;  // m; > 0 overrides elements_per_link (ceil(length / this))
-  ElementType element = ElementType::EulerBernoulli;
-  MassType mass = MassType::Consistent;
+  fem::BeamTheory element = fem::BeamTheory::EulerBernoulli;
+  fem::MassKind mass = fem::MassKind::Consistent;
   MemberModel cursor = MemberModel::Rigid;
   MemberModel platform = MemberModel::Rigid;
   int modes = 6;

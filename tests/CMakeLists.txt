@@ -6,6 +6,8 @@ foreach(module fem mechanism lumped mesh output compare io plots jobs app)
     set(lib ${module})
     if(module STREQUAL "app")
       set(lib jobs)
+    elseif(module STREQUAL "mesh")
+      set(lib mesh lumped)  # the tests check the FE against the lumped model; mesh/ does not
     endif()
     target_link_libraries(test_${module} PRIVATE ${lib} GTest::gtest_main stiffmap_warnings)
     target_compile_definitions(test_${module} PRIVATE

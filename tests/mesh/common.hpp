@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "lumped/model.hpp"
 #include "mechanism/kinematics.hpp"
 #include "mechanism/params.hpp"
 #include "mesh/model.hpp"
@@ -19,6 +20,35 @@ inline std::vector<mechanism::Pose> spread_poses(const mechanism::Model& m) {
       if (mechanism::workspace_check(m, d, {x, y, 0}) == mechanism::Reason::Reachable)
         out.push_back({x, y, 0});
   return out;
+}
+
+// One pose as the tests check it: the inverse kinematics, solved once, both FE variants on it,
+// and the lumped model on it in the paper reading (`lumped`: the identities) and the consistent
+// one (`consistent`: the mass identity, the platform share). The FE model never sees the lumped.
+struct Case {
+  mechanism::Data mech;
+  Data fe;
+  lumped::Data lumped, consistent;
+
+  Mesh& mesh(Variant v) { return fe.mesh(v); }
+  const Mesh& mesh(Variant v) const { return fe.mesh(v); }
+  Result& result(Variant v) { return fe.result(v); }
+  const Result& result(Variant v) const { return fe.result(v); }
+};
+
+// workspace_check() of the pose; when Reachable, both lumped readings and both FE variants.
+inline mechanism::Reason evaluate(const Model& model, Case& c, const mechanism::Pose& pose) {
+  const mechanism::Reason r = mechanism::workspace_check(model.mech, c.mech, pose);
+  if (r != mechanism::Reason::Reachable) return r;
+  const lumped::Model paper(model.mech.params);
+  const lumped::Model consistent(model.mech.params,
+                                 lumped::Options{lumped::PassiveInertia::Consistent});
+  for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+    lumped::evaluate(paper, c.lumped, c.mech, v);
+    lumped::evaluate(consistent, c.consistent, c.mech, v);
+    (void)mesh::evaluate(model, c.fe, c.mech, v);
+  }
+  return r;
 }
 
 // max_ij |A_ij - B_ij| / sqrt(B_ii B_jj): unit-free, B a compliance (positive diagonal).

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <array>
 #include <cstdio>
 
 #include "common.hpp"
@@ -40,10 +41,10 @@ TEST(Mass, ConsistentMassOfTheRigidLinkFieldIsTheLumpedMx) {
     Options o;
     o.elements_per_link = n;
     const Model model(mechanism::table1(), o);
-    Data data;
+    test::Case data;
     double worst = 0;
     for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
-      ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
+      ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
       const Mesh& mp = data.mesh(Variant::Passive);
       const Eigen::MatrixXd Vp = rigid_link_field(mp, data.mech, data.consistent.passive);
       const Eigen::MatrixXd Mp = Vp.transpose() * mp.system().M() * Vp;
@@ -63,7 +64,7 @@ TEST(Mass, ConsistentMassOfTheRigidLinkFieldIsTheLumpedMx) {
 // Frequencies converge under refinement: Euler-Bernoulli cubic elements with consistent mass
 // at rate h^4 in the eigenvalue, lumped (diagonal) mass at h^2.
 TEST(Modes, FrequenciesConvergeUnderRefinement) {
-  for (MassType mt : {MassType::Consistent, MassType::Lumped}) {
+  for (fem::MassKind mt : {fem::MassKind::Consistent, fem::MassKind::Lumped}) {
     const std::vector<int> ns{2, 4, 8, 16};  // 16: 1 mm elements on the coupler
     std::vector<std::vector<double>> f;
     for (int n : ns) {
@@ -71,8 +72,8 @@ TEST(Modes, FrequenciesConvergeUnderRefinement) {
       o.elements_per_link = n;
       o.mass = mt;
       const Model model(mechanism::table1(), o);
-      Data data;
-      ASSERT_EQ(evaluate(model, data, {0.03, 0.55, 0}), mechanism::Reason::Reachable);
+      test::Case data;
+      ASSERT_EQ(test::evaluate(model, data, {0.03, 0.55, 0}), mechanism::Reason::Reachable);
       ASSERT_TRUE(data.result(Variant::Passive).status.ok());
       f.push_back(data.result(Variant::Passive).frequencies_hz);
     }
@@ -80,9 +81,9 @@ TEST(Modes, FrequenciesConvergeUnderRefinement) {
       const double d1 = f[0][i] - f[1][i], d2 = f[1][i] - f[2][i], d3 = f[2][i] - f[3][i];
       const double p1 = std::log2(std::abs(d1 / d2)), p2 = std::log2(std::abs(d2 / d3));
       std::printf("[convergence] %s mass, mode %d: f = %.6f %.6f %.6f %.6f Hz, order %.2f %.2f\n",
-                  mt == MassType::Consistent ? "consistent" : "lumped", i + 1, f[0][i], f[1][i],
-                  f[2][i], f[3][i], p1, p2);
-      if (mt == MassType::Lumped) {
+                  mt == fem::MassKind::Consistent ? "consistent" : "lumped", i + 1, f[0][i],
+                  f[1][i], f[2][i], f[3][i], p1, p2);
+      if (mt == fem::MassKind::Lumped) {
         EXPECT_NEAR(p1, 2, 0.2) << "mode " << i + 1;
         EXPECT_NEAR(p2, 2, 0.2) << "mode " << i + 1;
       } else if (i >= 2) {
@@ -98,7 +99,7 @@ TEST(Modes, FrequenciesConvergeUnderRefinement) {
         EXPECT_LT(p2, 4.3) << "mode " << i + 1;
       }
       // From above with the consistent mass (Rayleigh-Ritz with a conforming subspace).
-      if (mt == MassType::Consistent) {
+      if (mt == fem::MassKind::Consistent) {
         EXPECT_GT(d1, 0);
         EXPECT_GT(d2, 0);
         EXPECT_GT(d3, 0);
@@ -107,101 +108,111 @@ TEST(Modes, FrequenciesConvergeUnderRefinement) {
   }
 }
 
-// f1 and f2 of FE and lumped: the figures are printed; the bound is "a few percent" loosely
-// (the lumped model ignores distributed mass in vibration; nothing is tuned).
-TEST(Modes, FeAndLumpedLowestFrequenciesAgreeWithinAFewPercent) {
-  const Model model(mechanism::table1());
-  Data data;
-  for (const mechanism::Pose& pose : std::vector<mechanism::Pose>{
-           {0, 0.55, 0}, {-0.2, 0.5, 0}, {0.15, 0.62, 0}, {0.0, 0.45, 0}, {0.25, 0.65, 0}}) {
-    ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
-    for (Variant v : {Variant::Passive, Variant::NoPassive}) {
-      const Result& r = data.result(v);
-      ASSERT_TRUE(r.status.ok()) << r.status.message;
-      const auto& fl = v == Variant::Passive
-                           ? Eigen::VectorXd(data.lumped.passive.frequencies_hz)
-                           : Eigen::VectorXd(data.lumped.no_passive.frequencies_hz);
-      for (int i = 0; i < 2; ++i) {
-        const int j = r.matched_to_lumped[i];
-        ASSERT_GE(j, 0);
-        const double rel = r.frequencies_hz[j] / fl(i) - 1;
-        std::printf(
-            "[f%d] %-10s (%5.0f, %3.0f) mm: lumped %.1f Hz, FE mode %d %.1f Hz (%+.2f %%), MAC "
-            "%.4f, "
-            "share %.3f\n",
-            i + 1, v == Variant::Passive ? "passive" : "no passive", pose.x * 1e3, pose.y * 1e3,
-            fl(i), j + 1, r.frequencies_hz[j], 100 * rel, r.mac[i], r.platform_share[j]);
-        EXPECT_LT(std::abs(rel), 0.05);
-        EXPECT_GT(r.mac[i], 0.99);
-        EXPECT_GT(r.platform_share[j], 0.9);
+// Kinetic energy per member: phi^T M phi = 1 for the M-normalised modes and M is the sum of the
+// element mass matrices and the point masses, so every column of member_energy sums to 1; a
+// member the variant or configuration lacks (or a massless one: the beam cursor) carries none.
+TEST(Modes, MemberEnergySumsToOneOverMembersAndPointMasses) {
+  struct Config {
+    const char* name;
+    Options o;
+  };
+  std::vector<Config> configs(6);
+  configs[0].name = "default";
+  configs[1].name = "lumped mass";
+  configs[1].o.mass = fem::MassKind::Lumped;
+  configs[2].name = "timoshenko";
+  configs[2].o.element = fem::BeamTheory::Timoshenko;
+  configs[3].name = "beam platform";
+  configs[3].o.platform = MemberModel::Beam;
+  configs[4].name = "beam cursor";
+  configs[4].o.cursor = MemberModel::Beam;
+  configs[5].name = "1 el/link, 8 modes";
+  configs[5].o.elements_per_link = 1;
+  configs[5].o.modes = 8;
+  const auto row = [](Member m) { return static_cast<int>(m); };
+  for (const Config& c : configs) {
+    const Model model(mechanism::table1(), c.o);
+    test::Case data;
+    double worst = 0;
+    for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
+      ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
+      for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+        const Result& r = data.result(v);
+        ASSERT_TRUE(r.status.ok()) << c.name << ": " << r.status.message;
+        const Eigen::MatrixXd& E = r.member_energy;
+        ASSERT_EQ(E.rows(), kMemberCount + 1);
+        ASSERT_EQ(E.cols(), static_cast<int>(r.frequencies_hz.size()));
+        const double err = (E.colwise().sum().array() - 1).abs().maxCoeff();
+        EXPECT_LE(err, 1e-12) << c.name << " " << name(v) << " " << pose.x << " " << pose.y;
+        worst = std::max(worst, err);
+        EXPECT_GE(E.minCoeff(), -1e-15) << c.name;
+        if (v == Variant::NoPassive) {
+          for (Member m : {Member::Crank7, Member::Crank8, Member::Coupler7, Member::Coupler8})
+            EXPECT_EQ(E.row(row(m)).norm(), 0.0) << c.name;
+        }
+        EXPECT_EQ(E.row(row(Member::Cursor)).norm(), 0.0) << c.name;  // massless or absent
+        if (c.o.platform == MemberModel::Rigid) {
+          EXPECT_EQ(E.row(row(Member::Platform)).norm(), 0.0) << c.name;
+          EXPECT_GT(E.row(kPointMassRow).maxCoeff(), 0.1) << c.name;  // m5 moves in f1, f2
+        } else {
+          EXPECT_EQ(E.row(kPointMassRow).norm(), 0.0) << c.name;
+          EXPECT_GT(E.row(row(Member::Platform)).maxCoeff(), 0.1) << c.name;
+        }
       }
     }
+    std::printf("[energy] %s: max |column sum - 1| %.2e\n", c.name, worst);
   }
 }
 
-// Share of motion at B: near 1 for the modes paired with lumped f1, f2 (a few % above 1: the
-// rigid-link field gives links 1 and 3 the kinetic energy of a rigid rotation, m L^2 / 3, while
-// the bent cantilever's is less), small for local link modes.
-TEST(Modes, PlatformShareSeparatesGlobalFromLocalModes) {
-  Options o;
-  o.modes = 10;
-  const Model model(mechanism::table1(), o);
-  Data data;
-  ASSERT_EQ(evaluate(model, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
-  const Result& r = data.result(Variant::Passive);
-  ASSERT_EQ(r.frequencies_hz.size(), 10u);
-  int local = 0;
-  for (std::size_t j = 0; j < r.platform_share.size(); ++j) {
-    std::printf(
-        "[share] mode %zu: %.1f Hz, share %.4f, participation in lumped 1..3 %.4f %.4f "
-        "%.4f\n",
-        j + 1, r.frequencies_hz[j], r.platform_share[j], r.participation(0, j),
-        r.participation(1, j), r.participation(2, j));
-    EXPECT_GE(r.platform_share[j], 0);
-    EXPECT_LE(r.platform_share[j], 1.1);
-    local += r.platform_share[j] < 0.1;
+// A local link mode keeps its kinetic energy in that link. Links 2 and 4 are identical bars:
+// their bending modes (FE modes 3 and 4) are nearly degenerate and mix where the two frequencies
+// are close (at x = 0 each is about half in either link, 96 % in the two together); at
+// (+-100, 550) mm with the chain they separate, each in one link, the mirror swapping the links.
+// The global modes 1 and 2 move the platform: its point mass carries about half their energy.
+TEST(Modes, MemberEnergyLocatesLocalLinkModes) {
+  const Model model(mechanism::table1());
+  std::array<std::array<int, 2>, 2> where{};  // [pose][mode 3, 4]: the member carrying most
+  for (int side = 0; side < 2; ++side) {
+    test::Case data;
+    const mechanism::Pose pose{side == 0 ? 0.1 : -0.1, 0.55, 0};
+    ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
+    const Result& r = data.result(Variant::Passive);
+    ASSERT_TRUE(r.status.ok()) << r.status.message;
+    const Eigen::MatrixXd& E = r.member_energy;
+    for (int j = 0; j < E.cols(); ++j) {
+      int top = 0;
+      E.col(j).maxCoeff(&top);
+      std::printf(
+          "[energy] (%4.0f, 550) mm mode %d %.1f Hz: %.3f in row %d, links 1-4 %.3f %.3f %.3f "
+          "%.3f, point mass %.3f\n",
+          pose.x * 1e3, j + 1, r.frequencies_hz[j], E(top, j), top, E(0, j), E(1, j), E(2, j),
+          E(3, j), E(kPointMassRow, j));
+      if (j < 2) {
+        EXPECT_GT(E(kPointMassRow, j), 0.4) << "mode " << j + 1;
+      }
+      if (j == 2 || j == 3) {
+        where[side][j - 2] = top;
+        EXPECT_TRUE(top == static_cast<int>(Member::Link2) ||
+                    top == static_cast<int>(Member::Link4));
+        EXPECT_GT(E(top, j), 0.85) << "mode " << j + 1;
+        EXPECT_LT(E(kPointMassRow, j), 0.05) << "mode " << j + 1;
+      }
+    }
+    EXPECT_NE(where[side][0], where[side][1]);
   }
-  for (int l = 0; l < 3; ++l) {
-    const int j = r.matched_to_lumped[l];
-    ASSERT_GE(j, 0);
-    EXPECT_GT(r.platform_share[j], 0.8) << "lumped mode " << l + 1;
-    EXPECT_GT(r.mac[l], 0.9) << "lumped mode " << l + 1;
-  }
-  EXPECT_GE(local, 2);  // at least links 2 and 4 bending
-  EXPECT_EQ(r.matched_to_lumped, (std::vector<int>{0, 1, 6}));
-
-  // With the default 6 modes the rotation mode (FE mode 7 here) is not among them: lumped mode 3
-  // stays unpaired rather than taking a local mode.
-  const Model six(mechanism::table1());
-  ASSERT_EQ(evaluate(six, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
-  EXPECT_EQ(data.result(Variant::Passive).matched_to_lumped, (std::vector<int>{0, 1, -1}));
-  EXPECT_EQ(data.result(Variant::Passive).mac[2], 0.0);
-}
-
-TEST(Modes, PairingIsGreedyByDescendingScoreWithoutReuse) {
-  Eigen::MatrixXd m(3, 4);
-  m << 0.10, 0.90, 0.80, 0.00,  //
-      0.05, 0.95, 0.10, 0.00,   //
-      0.00, 0.00, 0.30, 0.20;
-  EXPECT_EQ(pair_modes(m), (std::vector<int>{2, 1, 3}));
-  EXPECT_EQ(pair_modes(m.leftCols(2)), (std::vector<int>{0, 1, -1}));
-  EXPECT_EQ(pair_modes(m, 0.5), (std::vector<int>{2, 1, -1}));
-  const Eigen::Matrix3d W = Eigen::Vector3d(2, 3, 0.01).asDiagonal();
-  const Eigen::Vector3d a(1, 2, 30), b(-0.5, 0.1, 4);
-  EXPECT_NEAR(mac(a, -7 * a, W), 1, 1e-15);
-  EXPECT_NEAR(mac(a, b, W), mac(b, a, W), 1e-15);
-  EXPECT_NEAR(mac(a, b, W), std::pow(a.dot(W * b), 2) / (a.dot(W * a) * b.dot(W * b)), 1e-15);
+  EXPECT_EQ(where[0][0], where[1][1]);  // the mirror swaps links 2 and 4
+  EXPECT_EQ(where[0][1], where[1][0]);
 }
 
 // Reuse: a pose sequence on one Data gives what a fresh Data gives at each pose.
 TEST(Reuse, RemeshedResultsEqualColdResults) {
   const Model model(mechanism::table1());
-  Data warm;
+  test::Case warm;
   int reused = 0;
   for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
-    Data cold;
-    ASSERT_EQ(evaluate(model, warm, pose), mechanism::Reason::Reachable);
-    ASSERT_EQ(evaluate(model, cold, pose), mechanism::Reason::Reachable);
+    test::Case cold;
+    ASSERT_EQ(test::evaluate(model, warm, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(model, cold, pose), mechanism::Reason::Reachable);
     for (Variant v : {Variant::Passive, Variant::NoPassive}) {
       const Result& a = warm.result(v);
       const Result& b = cold.result(v);
@@ -211,7 +222,8 @@ TEST(Reuse, RemeshedResultsEqualColdResults) {
       ASSERT_EQ(a.frequencies_hz.size(), b.frequencies_hz.size());
       for (std::size_t i = 0; i < a.frequencies_hz.size(); ++i)
         EXPECT_NEAR(a.frequencies_hz[i], b.frequencies_hz[i], 1e-9 * b.frequencies_hz[i]);
-      EXPECT_EQ(a.matched_to_lumped, b.matched_to_lumped);
+      ASSERT_EQ(a.member_energy.cols(), b.member_energy.cols());
+      EXPECT_LE((a.member_energy - b.member_energy).cwiseAbs().maxCoeff(), 1e-9);
     }
   }
   const int poses = static_cast<int>(test::spread_poses(model.mech).size());
@@ -233,16 +245,16 @@ TEST(Reuse, CursorElementCountFollowsItsLength) {
   o.cursor = MemberModel::Beam;
   o.element_length = 0.04;
   const Model model(mechanism::table1(), o);
-  Data warm, cold;
-  ASSERT_EQ(evaluate(model, warm, {0, 0.45, 0}), mechanism::Reason::Reachable);
+  test::Case warm, cold;
+  ASSERT_EQ(test::evaluate(model, warm, {0, 0.45, 0}), mechanism::Reason::Reachable);
   const int c0 = warm.mesh(Variant::Passive).counts()[static_cast<int>(Member::Cursor)];
   EXPECT_EQ(c0, model.elements_for(warm.mech.cursor_length));
-  ASSERT_EQ(evaluate(model, warm, {0, 0.65, 0}), mechanism::Reason::Reachable);
+  ASSERT_EQ(test::evaluate(model, warm, {0, 0.65, 0}), mechanism::Reason::Reachable);
   const int c1 = warm.mesh(Variant::Passive).counts()[static_cast<int>(Member::Cursor)];
   EXPECT_GT(c1, c0);
   EXPECT_FALSE(warm.result(Variant::Passive).reused);
   EXPECT_TRUE(warm.result(Variant::NoPassive).reused);  // no cursor without the chain
-  ASSERT_EQ(evaluate(model, cold, {0, 0.65, 0}), mechanism::Reason::Reachable);
+  ASSERT_EQ(test::evaluate(model, cold, {0, 0.65, 0}), mechanism::Reason::Reachable);
   EXPECT_LE(
       (warm.result(Variant::Passive).compliance - cold.result(Variant::Passive).compliance).norm(),
       1e-12 * cold.result(Variant::Passive).compliance.norm());
@@ -252,12 +264,12 @@ TEST(Reuse, CursorElementCountFollowsItsLength) {
 // y 450..650 mm), swept on a 20 mm grid to keep the suite fast; both variants, default mesh.
 TEST(Modes, NoZeroOrNegativeEigenvalueInTheDefaultWorkspace) {
   const Model model(mechanism::table1());
-  Data data;
+  test::Case data;
   int poses = 0;
-  double lowest = 1e300, worst_mac = 1;
+  double lowest = 1e300;
   for (int ix = -250; ix <= 250; ix += 20)
     for (int iy = 450; iy <= 650; iy += 20) {
-      if (evaluate(model, data, {ix * 1e-3, iy * 1e-3, 0}) != mechanism::Reason::Reachable)
+      if (test::evaluate(model, data, {ix * 1e-3, iy * 1e-3, 0}) != mechanism::Reason::Reachable)
         continue;
       ++poses;
       for (Variant v : {Variant::Passive, Variant::NoPassive}) {
@@ -265,17 +277,11 @@ TEST(Modes, NoZeroOrNegativeEigenvalueInTheDefaultWorkspace) {
         ASSERT_TRUE(r.status.ok()) << ix << " " << iy << ": " << r.status.message;
         ASSERT_EQ(r.frequencies_hz.size(), 6u);
         EXPECT_GT(r.frequencies_hz[0], 1.0) << ix << " " << iy;
-        // Lumped f1 and f2 find their FE counterparts among the 6 modes everywhere.
-        EXPECT_GE(r.matched_to_lumped[0], 0) << ix << " " << iy;
-        EXPECT_GE(r.matched_to_lumped[1], 0) << ix << " " << iy;
-        worst_mac = std::min({worst_mac, r.mac[0], r.mac[1]});
         lowest = std::min(lowest, r.frequencies_hz[0]);
       }
     }
-  std::printf(
-      "[workspace] %d reachable poses on the 20 mm grid, lowest FE f1 %.1f Hz, lowest MAC "
-      "of the f1/f2 pairs %.4f\n",
-      poses, lowest, worst_mac);
+  std::printf("[workspace] %d reachable poses on the 20 mm grid, lowest FE f1 %.1f Hz\n", poses,
+              lowest);
   EXPECT_GT(poses, 100);
 }
 

@@ -20,10 +20,10 @@ TEST_P(Identity, FeComplianceAtBEqualsLumpedInverseStiffness) {
   const Model model(p, o);
   const auto poses = test::spread_poses(model.mech);
   ASSERT_GE(poses.size(), 10u);
-  Data data;
+  test::Case data;
   double worst_passive = 0, worst_no = 0;
   for (const mechanism::Pose& pose : poses) {
-    ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
     const Result& rp = data.result(Variant::Passive);
     const Result& rn = data.result(Variant::NoPassive);
     ASSERT_TRUE(rp.status.ok()) << rp.status.message;
@@ -53,8 +53,8 @@ TEST(Statics, ElementLengthControlsTheCountAndKeepsTheIdentity) {
   EXPECT_EQ(model.elements_for(0.35), 7);
   EXPECT_EQ(model.elements_for(0.422), 9);
   EXPECT_EQ(model.elements_for(0.01), 1);
-  Data data;
-  ASSERT_EQ(evaluate(model, data, {0.05, 0.55, 0}), mechanism::Reason::Reachable);
+  test::Case data;
+  ASSERT_EQ(test::evaluate(model, data, {0.05, 0.55, 0}), mechanism::Reason::Reachable);
   const Mesh& m = data.mesh(Variant::Passive);
   EXPECT_EQ(m.counts()[static_cast<int>(Member::Link1)], 7);
   EXPECT_EQ(m.counts()[static_cast<int>(Member::Link2)], 9);
@@ -68,7 +68,7 @@ TEST(Statics, ElementLengthControlsTheCountAndKeepsTheIdentity) {
 // exactly as mechanism::Model::k folds it into k1, k2.
 TEST(Statics, ActuatorSpringInSeriesWithTheLinkBending) {
   const Model locked(mechanism::table1());
-  Data dl;
+  test::Case dl;
   for (double k : {150.0, 1500.0}) {  // N m/rad, against 3 E I_A1 / L1 = 8.7 kN m/rad
     for (int n : {1, 2, 8}) {
       mechanism::Params p = mechanism::table1();
@@ -76,11 +76,11 @@ TEST(Statics, ActuatorSpringInSeriesWithTheLinkBending) {
       Options o;
       o.elements_per_link = n;
       const Model model(p, o);
-      Data data;
+      test::Case data;
       double worst = 0;
       for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
-        ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
-        ASSERT_EQ(evaluate(locked, dl, pose), mechanism::Reason::Reachable);
+        ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
+        ASSERT_EQ(test::evaluate(locked, dl, pose), mechanism::Reason::Reachable);
         const double ep = compliance_error(data.result(Variant::Passive).compliance,
                                            data.lumped.passive.compliance);
         const double en =
@@ -105,11 +105,11 @@ TEST(Statics, ActuatorSpringInSeriesWithTheLinkBending) {
 // transforms by S = diag(-1, 1, -1) and the frequencies are unchanged.
 TEST(Statics, MirrorSymmetry) {
   const Model model(mechanism::table1());
-  Data a, b;
+  test::Case a, b;
   const Eigen::Vector3d s(-1, 1, -1);
   for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
-    ASSERT_EQ(evaluate(model, a, pose), mechanism::Reason::Reachable);
-    ASSERT_EQ(evaluate(model, b, {-pose.x, pose.y, 0}), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(model, a, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(model, b, {-pose.x, pose.y, 0}), mechanism::Reason::Reachable);
     for (Variant v : {Variant::Passive, Variant::NoPassive}) {
       const Result& ra = a.result(v);
       const Result& rb = b.result(v);
@@ -131,10 +131,10 @@ TEST(Statics, BeamCursorSoftensTheRotation) {
   o.cursor = MemberModel::Beam;
   const Model beam(mechanism::table1(), o);
   const Model rigid(mechanism::table1());
-  Data db, dr;
+  test::Case db, dr;
   for (const mechanism::Pose& pose : test::spread_poses(rigid.mech)) {
-    ASSERT_EQ(evaluate(beam, db, pose), mechanism::Reason::Reachable);
-    ASSERT_EQ(evaluate(rigid, dr, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(beam, db, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(rigid, dr, pose), mechanism::Reason::Reachable);
     ASSERT_TRUE(db.result(Variant::Passive).status.ok());
     const double ratio =
         db.result(Variant::Passive).compliance(2, 2) / dr.result(Variant::Passive).compliance(2, 2);
@@ -156,13 +156,13 @@ typename R::MatN compliance_with(const R& r, const Eigen::Matrix<double, R::actu
 TEST(Statics, TimoshenkoShearMatchesTheShearCorrectedLumpedSprings) {
   const mechanism::Params p = mechanism::table1();
   Options o;
-  o.element = ElementType::Timoshenko;
+  o.element = fem::BeamTheory::Timoshenko;
   const Model model(p, o);
   const double G = p.E / (2 * (1 + p.poisson)), kap = p.shear_coefficient;
-  Data data;
+  test::Case data;
   double worst = 0, growth = 0;
   for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
-    ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
     const auto& lp = data.lumped.passive;
     const auto& ln = data.lumped.no_passive;
     Eigen::Matrix<double, 7, 1> kp = lp.kq;
@@ -194,13 +194,13 @@ TEST(Statics, BeamPlatformMatchesTheLumpedModelWithTheCantileverInSeries) {
   o.platform = MemberModel::Beam;
   const Model model(p, o);
   const double L5 = p.link[5].length, EA = p.E * p.link[5].area, EI = p.E * p.link[5].inertia;
-  Data data;
+  test::Case data;
   double worst = 0, df = 0;
-  Data rigid;
+  test::Case rigid;
   const Model rigid_model(p);
   for (const mechanism::Pose& pose : test::spread_poses(model.mech)) {
-    ASSERT_EQ(evaluate(model, data, pose), mechanism::Reason::Reachable);
-    ASSERT_EQ(evaluate(rigid_model, rigid, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
+    ASSERT_EQ(test::evaluate(rigid_model, rigid, pose), mechanism::Reason::Reachable);
     const mechanism::Joints& j = data.mech.joints;
     const Eigen::Vector2d e(std::cos(pose.theta), std::sin(pose.theta)), n(-e.y(), e.x());
     const auto tip = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -236,8 +236,8 @@ TEST(Statics, SingularSystemIsReportedNotThrown) {
   mechanism::Params p = mechanism::table1();
   p.actuator_stiffness = 1e-12;
   const Model model(p);
-  Data data;
-  ASSERT_EQ(evaluate(model, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
+  test::Case data;
+  ASSERT_EQ(test::evaluate(model, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
   for (Variant v : {Variant::Passive, Variant::NoPassive}) {
     const Result& r = data.result(v);
     EXPECT_EQ(r.status.code, fem::StatusCode::Mechanism);
@@ -250,8 +250,8 @@ TEST(Statics, SingularSystemIsReportedNotThrown) {
 
 TEST(Statics, UnreachablePoseIsReportedWithItsReason) {
   const Model model(mechanism::table1());
-  Data data;
-  EXPECT_EQ(evaluate(model, data, {0.0, 1.5, 0}), mechanism::Reason::RightLimbOpen);
+  test::Case data;
+  EXPECT_EQ(test::evaluate(model, data, {0.0, 1.5, 0}), mechanism::Reason::RightLimbOpen);
 }
 
 }  // namespace

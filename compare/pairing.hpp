@@ -1,0 +1,51 @@
+#pragma once
+// FE modes against lumped modes at one pose (docs/mesh.md, "Modes, MAC, share and pairing"):
+// the M_x-weighted MAC, the participation that pairs them, and each FE mode's share of motion
+// at B. The FE model (mesh/) knows nothing of the lumped one; this is where they meet.
+#include <Eigen/Core>
+#include <vector>
+
+#include "lumped/model.hpp"
+#include "mechanism/variant.hpp"
+
+namespace stiffmap::compare {
+
+// M_x-weighted modal assurance: (a^T W b)^2 / ((a^T W a)(b^T W b)).
+double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& W);
+
+// Greedy pairing by descending score (Pairing::participation), each FE mode (column) used at
+// most once, pairs scoring below min_score left out: for each lumped mode (row) the FE mode
+// paired with it, or -1.
+std::vector<int> pair_modes(const Eigen::MatrixXd& score, double min_score = 0.0);
+
+// A lumped mode is paired only with an FE mode carrying more than half of its modal mass: since
+// the participations of one lumped mode over all FE modes sum to about 1, at most one FE mode
+// can, and a lumped mode whose counterpart lies above the k computed modes stays unpaired (-1)
+// instead of being given a wrong one.
+inline constexpr double kMinParticipation = 0.5;
+
+// One variant at one pose, N = pose_dofs(variant) lumped modes against k FE modes.
+struct Pairing {
+  Eigen::MatrixXd mac_matrix;  // N x k: lumped mode i vs FE mode j, M_x-weighted
+  // N x k: (phi_L,i^T M_x phi_B,j)^2 / (phi_L,i^T M_x phi_L,i) = MAC_ij times FE mode j's modal
+  // mass in platform motion; the pairing score (MAC alone cannot tell a local link mode whose
+  // small motion at B happens to point along a lumped mode from the global mode, docs/mesh.md).
+  Eigen::MatrixXd participation;
+  std::vector<int> matched_to_lumped;  // N: FE mode paired with lumped mode i, -1 if none
+  std::vector<double> mac;             // N: MAC of that pair (0 if none)
+  std::vector<double> platform_share;  // k: phi_B^T M_x(consistent) phi_B, ~1 global, ~0 local
+};
+
+// `reading`: the lumped result in the caller's reading (its modes and M_x weight the MAC and
+// the participation); `consistent`: the lumped result at the same pose in the consistent reading
+// (its M_x gives the platform share); `fe_platform_modes`: 3 x k, B's motion in each
+// M-normalised FE mode (mesh::Result::platform_modes; only the first N rows are read).
+void pair(const lumped::PassiveResult& reading, const lumped::PassiveResult& consistent,
+          const Eigen::MatrixXd& fe_platform_modes, Pairing& out);
+void pair(const lumped::NoPassiveResult& reading, const lumped::NoPassiveResult& consistent,
+          const Eigen::MatrixXd& fe_platform_modes, Pairing& out);
+// The same from both variants' lumped data, for `variant`.
+void pair(const lumped::Data& reading, const lumped::Data& consistent, mechanism::Variant variant,
+          const Eigen::MatrixXd& fe_platform_modes, Pairing& out);
+
+}  // namespace stiffmap::compare

@@ -1,0 +1,187 @@
+// The pairing of FE modes with lumped modes (compare/pairing.hpp, docs/mesh.md "Modes, MAC,
+// share and pairing"), on FE results that mesh/ computes without knowing the lumped model.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+
+#include "compare/evaluate.hpp"
+#include "compare/pairing.hpp"
+#include "tests/mesh/common.hpp"
+
+namespace stiffmap::compare {
+namespace {
+
+using mechanism::Variant;
+
+// The pairing of one variant of a test case (lumped in the paper reading for the MAC, the
+// consistent reading for the share).
+Pairing paired(const mesh::test::Case& c, Variant v) {
+  Pairing p;
+  pair(c.lumped, c.consistent, v, c.result(v).platform_modes, p);
+  return p;
+}
+
+// f1 and f2 of FE and lumped: the figures are printed; the bound is "a few percent" loosely
+// (the lumped model ignores distributed mass in vibration; nothing is tuned).
+TEST(Pairing, FeAndLumpedLowestFrequenciesAgreeWithinAFewPercent) {
+  const mesh::Model model(mechanism::table1());
+  mesh::test::Case data;
+  for (const mechanism::Pose& pose : std::vector<mechanism::Pose>{
+           {0, 0.55, 0}, {-0.2, 0.5, 0}, {0.15, 0.62, 0}, {0.0, 0.45, 0}, {0.25, 0.65, 0}}) {
+    ASSERT_EQ(mesh::test::evaluate(model, data, pose), mechanism::Reason::Reachable);
+    for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+      const mesh::Result& r = data.result(v);
+      ASSERT_TRUE(r.status.ok()) << r.status.message;
+      const Pairing p = paired(data, v);
+      const auto& fl = v == Variant::Passive
+                           ? Eigen::VectorXd(data.lumped.passive.frequencies_hz)
+                           : Eigen::VectorXd(data.lumped.no_passive.frequencies_hz);
+      for (int i = 0; i < 2; ++i) {
+        const int j = p.matched_to_lumped[i];
+        ASSERT_GE(j, 0);
+        const double rel = r.frequencies_hz[j] / fl(i) - 1;
+        std::printf(
+            "[f%d] %-10s (%5.0f, %3.0f) mm: lumped %.1f Hz, FE mode %d %.1f Hz (%+.2f %%), MAC "
+            "%.4f, share %.3f\n",
+            i + 1, name(v), pose.x * 1e3, pose.y * 1e3, fl(i), j + 1, r.frequencies_hz[j],
+            100 * rel, p.mac[i], p.platform_share[j]);
+        EXPECT_LT(std::abs(rel), 0.05);
+        EXPECT_GT(p.mac[i], 0.99);
+        EXPECT_GT(p.platform_share[j], 0.9);
+      }
+    }
+  }
+}
+
+// Share of motion at B: near 1 for the modes paired with lumped f1, f2 (a few % above 1: the
+// rigid-link field gives links 1 and 3 the kinetic energy of a rigid rotation, m L^2 / 3, while
+// the bent cantilever's is less), small for local link modes.
+TEST(Pairing, PlatformShareSeparatesGlobalFromLocalModes) {
+  mesh::Options o;
+  o.modes = 10;
+  const mesh::Model model(mechanism::table1(), o);
+  mesh::test::Case data;
+  ASSERT_EQ(mesh::test::evaluate(model, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
+  const mesh::Result& r = data.result(Variant::Passive);
+  ASSERT_EQ(r.frequencies_hz.size(), 10u);
+  const Pairing p = paired(data, Variant::Passive);
+  ASSERT_EQ(p.platform_share.size(), 10u);
+  ASSERT_EQ(p.mac_matrix.rows(), 3);
+  ASSERT_EQ(p.participation.cols(), 10);
+  int local = 0;
+  for (std::size_t j = 0; j < p.platform_share.size(); ++j) {
+    std::printf(
+        "[share] mode %zu: %.1f Hz, share %.4f, participation in lumped 1..3 %.4f %.4f "
+        "%.4f\n",
+        j + 1, r.frequencies_hz[j], p.platform_share[j], p.participation(0, j),
+        p.participation(1, j), p.participation(2, j));
+    EXPECT_GE(p.platform_share[j], 0);
+    EXPECT_LE(p.platform_share[j], 1.1);
+    local += p.platform_share[j] < 0.1;
+  }
+  for (int l = 0; l < 3; ++l) {
+    const int j = p.matched_to_lumped[l];
+    ASSERT_GE(j, 0);
+    EXPECT_GT(p.platform_share[j], 0.8) << "lumped mode " << l + 1;
+    EXPECT_GT(p.mac[l], 0.9) << "lumped mode " << l + 1;
+  }
+  EXPECT_GE(local, 2);  // at least links 2 and 4 bending
+  EXPECT_EQ(p.matched_to_lumped, (std::vector<int>{0, 1, 6}));
+
+  // With the default 6 modes the rotation mode (FE mode 7 here) is not among them: lumped mode 3
+  // stays unpaired rather than taking a local mode.
+  const mesh::Model six(mechanism::table1());
+  ASSERT_EQ(mesh::test::evaluate(six, data, {0, 0.55, 0}), mechanism::Reason::Reachable);
+  const Pairing p6 = paired(data, Variant::Passive);
+  EXPECT_EQ(p6.matched_to_lumped, (std::vector<int>{0, 1, -1}));
+  EXPECT_EQ(p6.mac[2], 0.0);
+}
+
+TEST(Pairing, PairingIsGreedyByDescendingScoreWithoutReuse) {
+  Eigen::MatrixXd m(3, 4);
+  m << 0.10, 0.90, 0.80, 0.00,  //
+      0.05, 0.95, 0.10, 0.00,   //
+      0.00, 0.00, 0.30, 0.20;
+  EXPECT_EQ(pair_modes(m), (std::vector<int>{2, 1, 3}));
+  EXPECT_EQ(pair_modes(m.leftCols(2)), (std::vector<int>{0, 1, -1}));
+  EXPECT_EQ(pair_modes(m, 0.5), (std::vector<int>{2, 1, -1}));
+  const Eigen::Matrix3d W = Eigen::Vector3d(2, 3, 0.01).asDiagonal();
+  const Eigen::Vector3d a(1, 2, 30), b(-0.5, 0.1, 4);
+  EXPECT_NEAR(mac(a, -7 * a, W), 1, 1e-15);
+  EXPECT_NEAR(mac(a, b, W), mac(b, a, W), 1e-15);
+  EXPECT_NEAR(mac(a, b, W), std::pow(a.dot(W * b), 2) / (a.dot(W * a) * b.dot(W * b)), 1e-15);
+}
+
+// Lumped f1 and f2 find their FE counterparts among the default 6 modes everywhere in the default
+// workspace (x -250..250 mm, y 450..650 mm, 20 mm grid), both variants.
+TEST(Pairing, LumpedF1AndF2ArePairedEverywhereInTheDefaultWorkspace) {
+  const mesh::Model model(mechanism::table1());
+  mesh::test::Case data;
+  int poses = 0;
+  double worst_mac = 1;
+  for (int ix = -250; ix <= 250; ix += 20)
+    for (int iy = 450; iy <= 650; iy += 20) {
+      if (mesh::test::evaluate(model, data, {ix * 1e-3, iy * 1e-3, 0}) !=
+          mechanism::Reason::Reachable)
+        continue;
+      ++poses;
+      for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+        ASSERT_TRUE(data.result(v).status.ok()) << ix << " " << iy;
+        const Pairing p = paired(data, v);
+        EXPECT_GE(p.matched_to_lumped[0], 0) << ix << " " << iy;
+        EXPECT_GE(p.matched_to_lumped[1], 0) << ix << " " << iy;
+        worst_mac = std::min({worst_mac, p.mac[0], p.mac[1]});
+      }
+    }
+  std::printf("[workspace] %d reachable poses, lowest MAC of the f1/f2 pairs %.4f\n", poses,
+              worst_mac);
+  EXPECT_GT(poses, 100);
+}
+
+// The Evaluator solves the inverse kinematics once and gives the lumped model and the FE the
+// same pose: its FE pairing equals the one computed here from separately solved models, and the
+// FE only selection (which still needs the lumped modes for the pairing) agrees with both models.
+TEST(Pairing, EvaluatorPairsLikeTheModelsDo) {
+  const Settings settings{mechanism::table1(), {}, {}};
+  Evaluator both(settings, {});
+  Selection fe_only;
+  fe_only.model[0] = false;
+  Evaluator fe(settings, fe_only);
+  const mesh::Model model(settings.mech, settings.fe);
+  const auto near = [](const std::vector<double>& a, const std::vector<double>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (!(std::abs(a[i] - b[i]) <= 1e-9)) return false;
+    return true;
+  };
+  for (const auto& [x, y] : {std::pair{0.0, 550.0}, {-200.0, 500.0}, {150.0, 620.0}}) {
+    const PoseResult a = both.evaluate(x, y);
+    const PoseResult b = fe.evaluate(x, y);
+    mesh::test::Case data;  // cold, like the Evaluator without warm start
+    ASSERT_EQ(mesh::test::evaluate(model, data, {x * 1e-3, y * 1e-3, 0}),
+              mechanism::Reason::Reachable);
+    for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+      const auto kind = v == Variant::Passive ? VariantKind::Passive : VariantKind::NoPassive;
+      const VariantResult& ra = a.at(ModelKind::Fe, kind);
+      const VariantResult& rb = b.at(ModelKind::Fe, kind);
+      ASSERT_TRUE(ra.computed && rb.computed) << ra.error << rb.error;
+      EXPECT_TRUE(a.at(ModelKind::Lumped, kind).computed);
+      EXPECT_FALSE(b.at(ModelKind::Lumped, kind).computed);
+      const Pairing p = paired(data, v);
+      EXPECT_EQ(ra.matched_to_lumped, p.matched_to_lumped);
+      EXPECT_EQ(rb.matched_to_lumped, p.matched_to_lumped);
+      EXPECT_TRUE(near(ra.mac, p.mac));
+      EXPECT_TRUE(near(rb.mac, p.mac));
+      EXPECT_TRUE(near(ra.platform_share, p.platform_share));
+      EXPECT_TRUE(near(rb.platform_share, p.platform_share));
+      ASSERT_EQ(ra.member_energy.rows(), mesh::kMemberCount + 1);
+      ASSERT_EQ(ra.member_energy.cols(), data.result(v).member_energy.cols());
+      EXPECT_LE((ra.member_energy - data.result(v).member_energy).cwiseAbs().maxCoeff(), 1e-9);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace stiffmap::compare
