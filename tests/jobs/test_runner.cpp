@@ -73,7 +73,7 @@ TEST(Runner, AFailureIsRethrownAndStopsTheOthers) {
   std::vector<char> done(100, 0);
   std::atomic<int> ran{0};
   EXPECT_THROW(run_units<Counter>(
-                   done.size(), 1, done, quiet(2), [] { return Counter{0}; },
+                   done.size(), 1, done, quiet(1), [] { return Counter{0}; },
                    [&](Counter&, std::size_t u, StepContext& c) -> bool {
                      if (!c.proceed()) return false;
                      ++ran;
@@ -81,7 +81,7 @@ TEST(Runner, AFailureIsRethrownAndStopsTheOthers) {
                      return true;
                    }),
                std::runtime_error);
-  EXPECT_LT(ran.load(), 100);
+  EXPECT_EQ(ran.load(), 4) << "no unit starts after a failure";
   std::vector<char> none(4, 0);
   EXPECT_THROW(run_units<Counter>(
                    none.size(), 1, none, quiet(2),
