@@ -4,9 +4,9 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
-#include "jobs/runner.hpp"
 #include "jobs/converge.hpp"
 #include "jobs/progress.hpp"
+#include "jobs/runner.hpp"
 
 namespace stiffmap::app {
 namespace {

@@ -11,7 +11,7 @@ namespace {
 
 compare::Selection parse_selection(const std::string& models, const std::string& variants) {
   compare::Selection s;
-  s.model[0] = s.model[1] = s.variant[0] = s.variant[1] = false;
+  s.lumped = s.fe = s.passive = s.no_passive = false;
   auto each = [](const std::string& list, auto f) {
     std::size_t a = 0;
     while (a <= list.size()) {
@@ -22,22 +22,22 @@ compare::Selection parse_selection(const std::string& models, const std::string&
   };
   each(models, [&](const std::string& m) {
     if (m == "lumped")
-      s.model[0] = true;
+      s.lumped = true;
     else if (m == "fe")
-      s.model[1] = true;
+      s.fe = true;
     else if (m == "both")
-      s.model[0] = s.model[1] = true;
+      s.lumped = s.fe = true;
     else
       throw std::invalid_argument("--model " + models + ": \"" + m +
                                   "\" is not one of lumped, fe, both");
   });
   each(variants, [&](const std::string& v) {
     if (v == "passive")
-      s.variant[0] = true;
+      s.passive = true;
     else if (v == "no_passive")
-      s.variant[1] = true;
+      s.no_passive = true;
     else if (v == "both")
-      s.variant[0] = s.variant[1] = true;
+      s.passive = s.no_passive = true;
     else
       throw std::invalid_argument("--variant " + variants + ": \"" + v +
                                   "\" is not one of passive, no_passive, both");

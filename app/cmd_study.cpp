@@ -4,8 +4,8 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
-#include "jobs/runner.hpp"
 #include "io/csv.hpp"
+#include "jobs/runner.hpp"
 #include "jobs/study.hpp"
 
 namespace stiffmap::app {

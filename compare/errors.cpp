@@ -8,7 +8,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }
 
-DeflectionErrors deflection_errors(const PoseResult& p, VariantKind v, double L) {
+DeflectionErrors deflection_errors(const PoseResult& p, Variant v, double L) {
   DeflectionErrors e{kNaN, kNaN, kNaN, kNaN};
   const VariantResult& l = p.at(ModelKind::Lumped, v);
   const VariantResult& f = p.at(ModelKind::Fe, v);
@@ -16,12 +16,12 @@ DeflectionErrors deflection_errors(const PoseResult& p, VariantKind v, double L)
   Eigen::Vector3d a = l.deflection, b = f.deflection;
   a(2) *= L;
   b(2) *= L;
-  if (v == VariantKind::NoPassive) a(2) = b(2) = 0;
+  if (v == Variant::NoPassive) a(2) = b(2) = 0;
   const double ref = b.norm();
   if (!(ref > 0)) return e;
   e.dx = (a(0) - b(0)) / ref;
   e.dy = (a(1) - b(1)) / ref;
-  if (v == VariantKind::Passive) e.dtheta = (a(2) - b(2)) / ref;
+  if (v == Variant::Passive) e.dtheta = (a(2) - b(2)) / ref;
   e.norm = (a - b).norm() / ref;
   return e;
 }
@@ -32,14 +32,14 @@ double paired_frequency(const VariantResult& fe, int i) {
   return j >= 0 && j < static_cast<int>(fe.frequencies_hz.size()) ? fe.frequencies_hz[j] : kNaN;
 }
 
-double frequency_error(const PoseResult& p, VariantKind v, int i) {
+double frequency_error(const PoseResult& p, Variant v, int i) {
   const VariantResult& l = p.at(ModelKind::Lumped, v);
   const VariantResult& f = p.at(ModelKind::Fe, v);
   if (!l.computed || !f.computed || i >= static_cast<int>(l.frequencies_hz.size())) return kNaN;
   return relative(l.frequencies_hz[i], paired_frequency(f, i));
 }
 
-double lowest_frequency_error(const PoseResult& p, VariantKind v) {
+double lowest_frequency_error(const PoseResult& p, Variant v) {
   const VariantResult& l = p.at(ModelKind::Lumped, v);
   const VariantResult& f = p.at(ModelKind::Fe, v);
   if (!l.computed || !f.computed || l.frequencies_hz.empty() || f.frequencies_hz.empty())
@@ -47,7 +47,7 @@ double lowest_frequency_error(const PoseResult& p, VariantKind v) {
   return relative(l.frequencies_hz[0], f.frequencies_hz[0]);
 }
 
-double compliance_difference(const VariantResult& a, const VariantResult& ref, VariantKind v,
+double compliance_difference(const VariantResult& a, const VariantResult& ref, Variant v,
                              double L) {
   if (!a.computed || !ref.computed) return kNaN;
   const int n = pose_dofs(v);

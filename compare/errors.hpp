@@ -11,20 +11,19 @@ namespace stiffmap::compare {
 struct DeflectionErrors {
   double dx, dy, dtheta, norm;
 };
-DeflectionErrors deflection_errors(const PoseResult& p, VariantKind v, double L);
+DeflectionErrors deflection_errors(const PoseResult& p, Variant v, double L);
 
 // The FE frequency paired with lumped mode i (0-based), Hz; NaN when unpaired or not computed.
 double paired_frequency(const VariantResult& fe, int i);
 
 // (lumped f_i - its paired FE frequency) / FE, i 0-based.
-double frequency_error(const PoseResult& p, VariantKind v, int i);
+double frequency_error(const PoseResult& p, Variant v, int i);
 
 // (lumped f_1 - the lowest FE frequency) / FE, whatever mode that is.
-double lowest_frequency_error(const PoseResult& p, VariantKind v);
+double lowest_frequency_error(const PoseResult& p, Variant v);
 
 // |C_a - C_ref|_F / |C_ref|_F over the variant's block, rotations scaled by L so that every
 // entry is m/N.
-double compliance_difference(const VariantResult& a, const VariantResult& ref, VariantKind v,
-                             double L);
+double compliance_difference(const VariantResult& a, const VariantResult& ref, Variant v, double L);
 
 }  // namespace stiffmap::compare

@@ -49,13 +49,8 @@ void copy_fe(const mesh::Result& res, const Pairing& pairing, VariantResult& out
   out.mac = pairing.mac;
   out.dofs = res.dofs;
   out.elements = res.elements;
-  out.stages = {res.seconds.mesh, res.seconds.assemble, res.seconds.factor, res.seconds.statics,
-                res.seconds.eigen};
+  out.stages = res.seconds;
   out.seconds = res.seconds.total();
-}
-
-mechanism::Variant variant_of(VariantKind v) {
-  return v == VariantKind::Passive ? mechanism::Variant::Passive : mechanism::Variant::NoPassive;
 }
 
 }  // namespace
@@ -107,12 +102,12 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
 
   // Every model below works on md: the inverse kinematics is not solved again.
   bool lumped_done[2] = {false, false};
-  if (m.selection.model[0]) {
+  if (m.selection.lumped) {
     for (int v = 0; v < 2; ++v) {
-      if (!m.selection.variant[v]) continue;
+      if (!m.selection.has(static_cast<Variant>(v))) continue;
       auto& r = out.r[0][v];
       const auto t = Clock::now();
-      lumped::evaluate(m.lumped, m.lumped_data, md, variant_of(static_cast<VariantKind>(v)));
+      lumped::evaluate(m.lumped, m.lumped_data, md, static_cast<Variant>(v));
       r.seconds = seconds_since(t);
       if (v == 0) {
         copy_lumped(m.lumped_data.passive, r);
@@ -123,14 +118,14 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
       lumped_done[v] = true;
     }
   }
-  if (m.selection.model[1]) {
+  if (m.selection.fe) {
     // The pairing needs the lumped modes of this pose in the caller's reading (MAC weighting)
     // and in the consistent one (platform share), even when only the FE columns are asked for.
     const bool same_reading =
         m.settings.lumped.passive_inertia == lumped::PassiveInertia::Consistent;
     for (int v = 0; v < 2; ++v) {
-      if (!m.selection.variant[v]) continue;
-      const mechanism::Variant mv = variant_of(static_cast<VariantKind>(v));
+      if (!m.selection.has(static_cast<Variant>(v))) continue;
+      const mechanism::Variant mv = static_cast<Variant>(v);
       if (!lumped_done[v]) lumped::evaluate(m.lumped, m.lumped_data, md, mv);
       const lumped::Data& cons = same_reading ? m.lumped_data : m.consistent_data;
       if (!same_reading) lumped::evaluate(m.consistent, m.consistent_data, md, mv);
@@ -143,9 +138,9 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
   return out;
 }
 
-Evaluator::FeShape Evaluator::fe_shape(VariantKind v) const {
+Evaluator::FeShape Evaluator::fe_shape(Variant v) const {
   FeShape s;
-  const auto& mesh = impl_->fe_data.mesh(variant_of(v));
+  const auto& mesh = impl_->fe_data.mesh(v);
   if (!mesh.built()) return s;
   for (const auto& n : mesh.fem_model().nodes()) s.nodes.emplace_back(n.x, n.y);
   for (const auto& b : mesh.fem_model().beams()) s.elements.emplace_back(b.n1, b.n2);
@@ -154,7 +149,7 @@ Evaluator::FeShape Evaluator::fe_shape(VariantKind v) const {
     const int B = mesh.node_B();
     s.elements.emplace_back(mesh.last_node(mesh::Member::Link2), B);
     s.elements.emplace_back(B, mesh.last_node(mesh::Member::Link4));
-    if (v == VariantKind::Passive && impl_->settings.fe.cursor == mesh::MemberModel::Rigid)
+    if (v == Variant::Passive && impl_->settings.fe.cursor == mesh::MemberModel::Rigid)
       s.elements.emplace_back(B, mesh.last_node(mesh::Member::Coupler7));
   }
   s.modes = mesh.mode_shapes();

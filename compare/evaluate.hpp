@@ -9,27 +9,31 @@
 
 #include "compare/settings.hpp"
 #include "mechanism/reason.hpp"
+#include "mechanism/variant.hpp"
+#include "mesh/seconds.hpp"
 
 namespace stiffmap::compare {
 
 enum class ModelKind { Lumped = 0, Fe = 1 };
-enum class VariantKind { Passive = 0, NoPassive = 1 };
-
 inline const char* name(ModelKind m) { return m == ModelKind::Lumped ? "lumped" : "fe"; }
-inline const char* name(VariantKind v) {
-  return v == VariantKind::Passive ? "passive" : "no_passive";
-}
-// Pose coordinates of a variant: (x_B, y_B, theta_B) with the passive chain, (x_B, y_B) without.
-inline int pose_dofs(VariantKind v) { return v == VariantKind::Passive ? 3 : 2; }
 
+// The variant is the mechanism's (with or without its passive chain): one type for every layer.
+using mechanism::name;
+using mechanism::pose_dofs;
+using mechanism::Variant;
+
+inline constexpr ModelKind kModels[] = {ModelKind::Lumped, ModelKind::Fe};
+inline constexpr Variant kVariants[] = {Variant::Passive, Variant::NoPassive};
+
+// Which models and variants a run computes.
 struct Selection {
-  bool model[2] = {true, true};
-  bool variant[2] = {true, true};
-};
+  bool lumped = true, fe = true;
+  bool passive = true, no_passive = true;
 
-// FE cost per stage, s.
-struct FeStages {
-  double mesh = 0, assemble = 0, factor = 0, statics = 0, eigen = 0;
+  bool has(ModelKind m) const { return m == ModelKind::Lumped ? lumped : fe; }
+  bool has(Variant v) const { return v == Variant::Passive ? passive : no_passive; }
+  bool has(ModelKind m, Variant v) const { return has(m) && has(v); }
+  bool both_models() const { return lumped && fe; }
 };
 
 struct VariantResult {
@@ -51,7 +55,7 @@ struct VariantResult {
   int elements = 0;
   double k7 = 0;  // lumped passive only, N m/rad
   double seconds = 0;
-  FeStages stages;
+  mesh::Seconds stages;
 };
 
 struct Joints {
@@ -64,10 +68,8 @@ struct PoseResult {
   Joints joints;
   double ik_seconds = 0;  // inverse kinematics and workspace test, shared by every model
   std::array<std::array<VariantResult, 2>, 2> r;  // [model][variant]
-  VariantResult& at(ModelKind m, VariantKind v) {
-    return r[static_cast<int>(m)][static_cast<int>(v)];
-  }
-  const VariantResult& at(ModelKind m, VariantKind v) const {
+  VariantResult& at(ModelKind m, Variant v) { return r[static_cast<int>(m)][static_cast<int>(v)]; }
+  const VariantResult& at(ModelKind m, Variant v) const {
     return r[static_cast<int>(m)][static_cast<int>(v)];
   }
 };
@@ -91,7 +93,7 @@ class Evaluator {
     std::vector<std::pair<int, int>> elements;
     Eigen::MatrixXd modes;  // (3 * nodes) x k: u_x, u_y, r_z of every node
   };
-  FeShape fe_shape(VariantKind v) const;
+  FeShape fe_shape(Variant v) const;
 
  private:
   struct Impl;

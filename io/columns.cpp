@@ -10,17 +10,17 @@
 namespace stiffmap::io {
 namespace {
 
+using compare::kModels;
+using compare::kVariants;
 using compare::ModelKind;
 using compare::PoseResult;
 using compare::PoseTiming;
-using compare::VariantKind;
+using compare::Variant;
 using compare::VariantResult;
 using Col = Column<PoseResult>;
 using TCol = Column<PoseTiming>;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const ModelKind kModels[] = {ModelKind::Lumped, ModelKind::Fe};
-const VariantKind kVariants[] = {VariantKind::Passive, VariantKind::NoPassive};
 const char* const kStages[] = {"mesh", "assemble", "factor", "static", "eigen"};
 
 // Compliance entries in the upper triangle, with their units.
@@ -32,10 +32,6 @@ struct Entry {
 const Entry kEntries[] = {{0, 0, "cxx_m_per_N", "m/N"}, {0, 1, "cxy_m_per_N", "m/N"},
                           {1, 1, "cyy_m_per_N", "m/N"}, {0, 2, "cxt_per_N", "rad/N"},
                           {1, 2, "cyt_per_N", "rad/N"}, {2, 2, "ctt_rad_per_Nm", "rad/(N m)"}};
-
-bool selected(const compare::Selection& s, ModelKind m, VariantKind v) {
-  return s.model[static_cast<int>(m)] && s.variant[static_cast<int>(v)];
-}
 
 template <class T>
 void grow(std::vector<T>& v, std::size_t n, T fill) {
@@ -64,7 +60,7 @@ Col derived(std::string name, std::string unit, ColumnKind kind,
 
 // Lumped and FE results of one variant: the value columns. A result that is not computed
 // writes every cell empty.
-void result_columns(std::vector<Col>& c, ModelKind m, VariantKind v, int fe_modes) {
+void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
   const std::string p = std::string(compare::name(m)) + "_" + compare::name(v) + "_";
   const int mi = static_cast<int>(m), vi = static_cast<int>(v);
   const int n = compare::pose_dofs(v);
@@ -96,7 +92,7 @@ void result_columns(std::vector<Col>& c, ModelKind m, VariantKind v, int fe_mode
           grow(R(r).frequencies_hz, static_cast<std::size_t>(i) + 1, kNaN);
           R(r).frequencies_hz[i] = x;
         }));
-  if (m == ModelKind::Lumped && v == VariantKind::Passive)
+  if (m == ModelKind::Lumped && v == Variant::Passive)
     c.push_back(value(
         p + "k7_Nm_per_rad", "N m/rad", [=](const PoseResult& r) { return ok(r, C(r).k7); },
         [=](PoseResult& r, double x) { R(r).k7 = x; }));
@@ -140,7 +136,7 @@ void result_columns(std::vector<Col>& c, ModelKind m, VariantKind v, int fe_mode
       [=](PoseResult& r, double x) { R(r).elements = std::isnan(x) ? 0 : static_cast<int>(x); }));
 }
 
-void error_columns(std::vector<Col>& c, VariantKind v, double L) {
+void error_columns(std::vector<Col>& c, Variant v, double L) {
   const std::string p = std::string("err_") + compare::name(v) + "_";
   const int n = compare::pose_dofs(v);
   const auto d = [v, L](const PoseResult& r) { return compare::deflection_errors(r, v, L); };
@@ -148,7 +144,7 @@ void error_columns(std::vector<Col>& c, VariantKind v, double L) {
       derived(p + "dx_rel", "1", ColumnKind::Error, [=](const PoseResult& r) { return d(r).dx; }));
   c.push_back(
       derived(p + "dy_rel", "1", ColumnKind::Error, [=](const PoseResult& r) { return d(r).dy; }));
-  if (v == VariantKind::Passive)
+  if (v == Variant::Passive)
     c.push_back(derived(p + "dtheta_rel", "1", ColumnKind::Error,
                         [=](const PoseResult& r) { return d(r).dtheta; }));
   c.push_back(derived(p + "deflection_rel", "1", ColumnKind::Error,
@@ -165,7 +161,7 @@ std::string note_of(const compare::Selection& s, const PoseResult& p) {
   for (auto m : kModels)
     for (auto v : kVariants) {
       const VariantResult& r = p.at(m, v);
-      if (!selected(s, m, v) || r.error.empty()) continue;
+      if (!s.has(m, v) || r.error.empty()) continue;
       note += std::string(note.empty() ? "" : "; ") + compare::name(m) + " " + compare::name(v) +
               ": " + r.error;
     }
@@ -179,7 +175,7 @@ void read_note(PoseResult& p, const std::string& note) {
   struct Prefix {
     std::string text;
     ModelKind m;
-    VariantKind v;
+    Variant v;
   };
   std::vector<Prefix> prefixes;
   for (auto m : kModels)
@@ -259,10 +255,10 @@ MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : select
   c.push_back(reason);
   for (auto m : kModels)
     for (auto v : kVariants)
-      if (selected(s, m, v)) result_columns(c, m, v, fe_modes);
-  if (s.model[0] && s.model[1])
+      if (s.has(m, v)) result_columns(c, m, v, fe_modes);
+  if (s.lumped && s.fe)
     for (auto v : kVariants)
-      if (s.variant[static_cast<int>(v)]) error_columns(c, v, L);
+      if (s.has(v)) error_columns(c, v, L);
   Col note;
   note.name = "note";
   note.kind = ColumnKind::Text;
@@ -302,7 +298,7 @@ PoseResult MapTable::read(const std::vector<std::string>& cells, const std::stri
   const bool reachable = r.reason == mechanism::Reason::Reachable;
   for (auto m : kModels)
     for (auto v : kVariants) {
-      if (!selected(selection_, m, v)) continue;
+      if (!selection_.has(m, v)) continue;
       VariantResult& res = r.at(m, v);
       res.computed = reachable && res.error.empty() && !std::isnan(res.deflection(0));
       for (auto* f : {&res.frequencies_hz, &res.platform_share})
@@ -332,11 +328,11 @@ TimingTable::TimingTable(const compare::Selection& s) {
   t("ik_us", [](PoseTiming& p) -> double& { return p.ik_us; });
   for (auto v : kVariants) {
     const int vi = static_cast<int>(v);
-    if (!s.variant[vi]) continue;
+    if (!s.has(v)) continue;
     const std::string vn = compare::name(v);
-    if (s.model[0])
+    if (s.lumped)
       t("lumped_" + vn + "_us", [vi](PoseTiming& p) -> double& { return p.lumped_us[vi]; });
-    if (s.model[1]) {
+    if (s.fe) {
       t("fe_" + vn + "_us", [vi](PoseTiming& p) -> double& { return p.fe_us[vi]; });
       for (int k = 0; k < 5; ++k)
         t("fe_" + vn + "_" + kStages[k] + "_us",
@@ -352,8 +348,13 @@ std::string TimingTable::header() const {
 }
 
 std::string TimingTable::row(double x_mm, double y_mm, const PoseTiming& t) const {
-  std::string row = format_double(x_mm) + "," + format_double(y_mm);
-  for (const auto& c : columns_) row += "," + format_double(c.get(t));
+  std::string row = format_double(x_mm);
+  row += ',';
+  row += format_double(y_mm);
+  for (const auto& c : columns_) {
+    row += ',';
+    row += format_double(c.get(t));
+  }
   return row;
 }
 

@@ -66,8 +66,9 @@ std::vector<KeyDef> make_registry() {
 
   num("geometry.L0_mm", t::L0_mm, "half the distance between the actuated base joints O1 and O2",
       Check::Positive, [=](Settings& s, double v) { s.mech.L0 = v * mm; });
-  num("geometry.passive_base_y_mm", t::passive_base_y_mm, "height y_P of the passive parallelogram's fixed side",
-      Check::Finite, [=](Settings& s, double v) { s.mech.yP = v * mm; });
+  num("geometry.passive_base_y_mm", t::passive_base_y_mm,
+      "height y_P of the passive parallelogram's fixed side", Check::Finite,
+      [=](Settings& s, double v) { s.mech.yP = v * mm; });
 
   struct LinkKey {
     const char* length_key;
@@ -97,26 +98,29 @@ std::vector<KeyDef> make_registry() {
     num(base + "I_mm4", l.I_mm4, "second moment of area", Check::Positive,
         [=](Settings& s, double v) { s.mech.link[i].inertia = v * mm4; });
   }
-  num("links.cursor.area_mm2", t::cursor_area_mm2, "cursor section area (used only by fe.cursor = beam)",
-      Check::Positive, [=](Settings& s, double v) { s.mech.cursor.area = v * mm2; });
+  num("links.cursor.area_mm2", t::cursor_area_mm2,
+      "cursor section area (used only by fe.cursor = beam)", Check::Positive,
+      [=](Settings& s, double v) { s.mech.cursor.area = v * mm2; });
   num("links.cursor.I_mm4", t::cursor_I_mm4, "cursor second moment of area (fe.cursor = beam)",
       Check::Positive, [=](Settings& s, double v) { s.mech.cursor.inertia = v * mm4; });
 
   num("material.E_GPa", t::E_GPa, "Young's modulus of every link", Check::Positive,
       [](Settings& s, double v) { s.mech.E = v * 1e9; });
-  num("material.poisson", t::poisson, "Poisson's ratio (Timoshenko shear modulus G = E / 2(1 + nu))",
-      Check::Poisson, [](Settings& s, double v) { s.mech.poisson = v; });
-  num("material.shear_coefficient", t::shear_coefficient, "Timoshenko shear coefficient (5/6: rectangle)",
-      Check::Positive, [](Settings& s, double v) { s.mech.shear_coefficient = v; });
+  num("material.poisson", t::poisson,
+      "Poisson's ratio (Timoshenko shear modulus G = E / 2(1 + nu))", Check::Poisson,
+      [](Settings& s, double v) { s.mech.poisson = v; });
+  num("material.shear_coefficient", t::shear_coefficient,
+      "Timoshenko shear coefficient (5/6: rectangle)", Check::Positive,
+      [](Settings& s, double v) { s.mech.shear_coefficient = v; });
 
   num("actuators.stiffness_Nm_per_rad", std::numeric_limits<double>::infinity(),
       "torsional stiffness of each actuator, in series with links 1 and 3 (inf = locked)",
       Check::PositiveInf, [](Settings& s, double v) { s.mech.actuator_stiffness = v; });
 
-  num("workspace.cursor_min_mm", t::cursor_min_mm, "shortest cursor length L_c accepted", Check::Positive,
-      [=](Settings& s, double v) { s.mech.cursor_min = v * mm; });
-  num("workspace.cursor_max_mm", t::cursor_max_mm, "longest cursor length L_c accepted", Check::Positive,
-      [=](Settings& s, double v) { s.mech.cursor_max = v * mm; });
+  num("workspace.cursor_min_mm", t::cursor_min_mm, "shortest cursor length L_c accepted",
+      Check::Positive, [=](Settings& s, double v) { s.mech.cursor_min = v * mm; });
+  num("workspace.cursor_max_mm", t::cursor_max_mm, "longest cursor length L_c accepted",
+      Check::Positive, [=](Settings& s, double v) { s.mech.cursor_max = v * mm; });
   num("workspace.singularity_sin_min", t::singularity_sin_min,
       "poses whose transmission angles have |sin| below this are reported singular",
       Check::Fraction, [](Settings& s, double v) { s.mech.singular_sin_min = v; });

@@ -15,20 +15,20 @@ namespace fs = std::filesystem;
 
 compare::Selection selection_of(const nlohmann::json& j, const std::string& file) {
   compare::Selection s;
-  s.model[0] = s.model[1] = s.variant[0] = s.variant[1] = false;
+  s.lumped = s.fe = s.passive = s.no_passive = false;
   for (const auto& m : j.at("models")) {
     if (m == "lumped")
-      s.model[0] = true;
+      s.lumped = true;
     else if (m == "fe")
-      s.model[1] = true;
+      s.fe = true;
     else
       throw ReadError(file + ": selection.models holds " + m.dump());
   }
   for (const auto& v : j.at("variants")) {
     if (v == "passive")
-      s.variant[0] = true;
+      s.passive = true;
     else if (v == "no_passive")
-      s.variant[1] = true;
+      s.no_passive = true;
     else
       throw ReadError(file + ": selection.variants holds " + v.dump());
   }

@@ -28,7 +28,7 @@ Eigen::MatrixXd compliance_block(const VariantResult& r, int n) {
   return r.compliance.topLeftCorner(n, n);
 }
 
-nlohmann::ordered_json variant_json(const VariantResult& r, VariantKind v, bool lumped) {
+nlohmann::ordered_json variant_json(const VariantResult& r, Variant v, bool lumped) {
   const int n = pose_dofs(v);
   const Eigen::MatrixXd C = compliance_block(r, n);
   nlohmann::ordered_json j;
@@ -37,7 +37,7 @@ nlohmann::ordered_json variant_json(const VariantResult& r, VariantKind v, bool 
   j["compliance"] = matrix_json(C);
   j["stiffness"] = matrix_json(C.inverse());
   j["frequencies_hz"] = r.frequencies_hz;
-  if (lumped && v == VariantKind::Passive) j["k7_Nm_per_rad"] = r.k7;
+  if (lumped && v == Variant::Passive) j["k7_Nm_per_rad"] = r.k7;
   if (!lumped) {
     j["matched_to_lumped"] = r.matched_to_lumped;
     j["mac"] = r.mac;
@@ -87,7 +87,7 @@ nlohmann::ordered_json point_json(const Settings&, const PoseResult& p) {
                  {"phi_rad", p.joints.phi},
                  {"cursor_length_m", p.joints.cursor_length}};
   for (ModelKind m : {ModelKind::Lumped, ModelKind::Fe})
-    for (VariantKind v : {VariantKind::Passive, VariantKind::NoPassive}) {
+    for (Variant v : {Variant::Passive, Variant::NoPassive}) {
       const VariantResult& r = p.at(m, v);
       if (r.computed) j[name(m)][name(v)] = variant_json(r, v, m == ModelKind::Lumped);
     }
@@ -131,14 +131,14 @@ std::string point_text(const Settings& settings, const PoseResult& p) {
   const auto& mp = settings.mech;
   append(s, "\nLoad at B: F_x = %g N, F_y = %g N, M_z = %g N m\n", mp.load_fx, mp.load_fy,
          mp.load_mz);
-  for (VariantKind v : {VariantKind::Passive, VariantKind::NoPassive}) {
+  for (Variant v : {Variant::Passive, Variant::NoPassive}) {
     const VariantResult& a = p.at(ModelKind::Lumped, v);
     const VariantResult& b = p.at(ModelKind::Fe, v);
     if (!a.computed && !b.computed && a.error.empty() && b.error.empty()) continue;
     const int n = pose_dofs(v);
     append(s, "\n%s\n",
-           v == VariantKind::Passive ? "With the passive chain (x_B, y_B, theta_B)"
-                                     : "Without the passive chain (x_B, y_B)");
+           v == Variant::Passive ? "With the passive chain (x_B, y_B, theta_B)"
+                                 : "Without the passive chain (x_B, y_B)");
     s += "  " + pad("", 30, false) + pad("lumped", 20, true) + pad("FE", 20, true) +
          pad("lumped vs FE", 16, true) + "\n";
     // scale: the size below which a difference is round-off, not a model difference
@@ -174,7 +174,7 @@ std::string point_text(const Settings& settings, const PoseResult& p) {
       for (int i = 0; i <= j; ++i)
         row(std::string("compliance ") + names[i][j], units[i][j], 1e6, a.compliance(i, j),
             a.computed, b.compliance(i, j), b.computed, cscale);
-    if (v == VariantKind::Passive && a.computed)
+    if (v == Variant::Passive && a.computed)
       row("k7 (Eq. 20)", "N m/rad", 1, a.k7, true, 0, false, 1);
     for (std::size_t i = 0; i < a.frequencies_hz.size(); ++i) {
       int jf = -1;

@@ -67,10 +67,10 @@ nlohmann::json selection_json(const compare::Selection& s) {
   nlohmann::json j;
   j["models"] = nlohmann::json::array();
   j["variants"] = nlohmann::json::array();
-  if (s.model[0]) j["models"].push_back("lumped");
-  if (s.model[1]) j["models"].push_back("fe");
-  if (s.variant[0]) j["variants"].push_back("passive");
-  if (s.variant[1]) j["variants"].push_back("no_passive");
+  if (s.lumped) j["models"].push_back("lumped");
+  if (s.fe) j["models"].push_back("fe");
+  if (s.passive) j["variants"].push_back("passive");
+  if (s.no_passive) j["variants"].push_back("no_passive");
   return j;
 }
 
@@ -127,7 +127,7 @@ nlohmann::json map_statistics(const compare::MapResult& map) {
 
   nlohmann::json size = nlohmann::json::object();
   for (int v = 0; v < 2; ++v) {
-    if (!map.selection.model[1] || !map.selection.variant[v]) continue;
+    if (!map.selection.has(compare::ModelKind::Fe, static_cast<compare::Variant>(v))) continue;
     const std::string p = v == 0 ? "fe_passive_" : "fe_no_passive_";
     double lo[2] = {std::numeric_limits<double>::infinity(),
                     std::numeric_limits<double>::infinity()};

@@ -29,7 +29,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const VariantKind kVariants[] = {VariantKind::Passive, VariantKind::NoPassive};
 const char* const kStages[] = {"mesh", "assemble", "factor", "static", "eigen"};
 
 // Errors below this are round-off of the solves, not discretisation: orders are not read there.
@@ -106,7 +105,7 @@ std::string row(const Measured& m, const Measured& ref, int elements, double L) 
   std::string r = format_double(p.x_mm) + "," + format_double(p.y_mm) +
                   (reachable ? ",1," : ",0,") + std::to_string(elements);
   for (int vi = 0; vi < 2; ++vi) {
-    const VariantKind v = kVariants[vi];
+    const Variant v = kVariants[vi];
     const auto& fe = p.at(ModelKind::Fe, v);
     const auto& fe_ref = ref.pose.at(ModelKind::Fe, v);
     const auto& lu = p.at(ModelKind::Lumped, v);

@@ -87,8 +87,8 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
           map.poses[k] = w.evaluator.evaluate(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
           map.timing[k] = compare::timing_of(map.poses[k]);
           previous_reachable = map.poses[k].reason == mechanism::Reason::Reachable;
-          if (k == map.centre() && o.selection.model[1] && o.selection.variant[0])
-            map.centre_shape = w.evaluator.fe_shape(compare::VariantKind::Passive);
+          if (k == map.centre() && o.selection.fe && o.selection.passive)
+            map.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);
           step.stepped();
         }
         return true;

@@ -1,5 +1,4 @@
 #include "jobs/study.hpp"
-#include "jobs/runner.hpp"
 
 #include <omp.h>
 
@@ -20,6 +19,7 @@
 #include "io/summary.hpp"
 #include "jobs/map.hpp"
 #include "jobs/progress.hpp"
+#include "jobs/runner.hpp"
 #include "plots/study_figure.hpp"
 
 namespace stiffmap::jobs {
@@ -176,7 +176,7 @@ nlohmann::json study_metrics(const MapResult& map, const nlohmann::json& timing_
   m["reachable"] = reachable;
   const double L = map.error_length();
   const int fe_modes = map.settings.fe.modes;
-  for (const VariantKind v : {VariantKind::Passive, VariantKind::NoPassive}) {
+  for (const Variant v : {Variant::Passive, Variant::NoPassive}) {
     const std::string p = compare::name(v);
     const std::function<double(const PoseResult&)> errors[3] = {
         [v](const PoseResult& r) { return frequency_error(r, v, 0); },

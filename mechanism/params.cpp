@@ -1,10 +1,10 @@
 #include "mechanism/params.hpp"
 
-#include "mechanism/table1.hpp"
-
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "mechanism/table1.hpp"
 
 namespace stiffmap::mechanism {
 

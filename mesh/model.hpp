@@ -18,6 +18,7 @@
 #include "mechanism/model.hpp"
 #include "mechanism/variant.hpp"
 #include "mesh/options.hpp"
+#include "mesh/seconds.hpp"
 
 namespace stiffmap::mesh {
 
@@ -47,15 +48,6 @@ int link_of(Member m);
 
 struct Data;
 struct Access;
-
-struct Seconds {
-  double mesh = 0;      // node layout (and, on a topology change, the fem::Model)
-  double assemble = 0;  // K, M, T and the reduced K_r, M_r (System construction or update)
-  double factor = 0;    // Cholesky of K_r (symbolic analysis only on a topology change)
-  double statics = 0;   // the unit load cases
-  double eigen = 0;     // the lowest modes (its own shift-invert factorization included)
-  double total() const { return mesh + assemble + factor + statics + eigen; }
-};
 
 // One variant at one pose. Platform coordinates are (u_x m, u_y m, r_z rad) of B; without the
 // passive chain r_z is held, and only the top-left 2x2 blocks / first 2 rows are meaningful

@@ -24,7 +24,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using compare::ModelKind;
 using compare::PoseResult;
-using compare::VariantKind;
+using compare::Variant;
 using Getter = std::function<double(const PoseResult&)>;
 
 struct MapData {
@@ -53,14 +53,14 @@ bool has(const MapData& d, const Getter& get) {
 }
 
 // A result value of a model and variant, NaN where it was not computed.
-Getter result(ModelKind m, VariantKind v, std::function<double(const compare::VariantResult&)> f) {
+Getter result(ModelKind m, Variant v, std::function<double(const compare::VariantResult&)> f) {
   return [m, v, f](const PoseResult& p) {
     const auto& r = p.at(m, v);
     return r.computed ? f(r) : kNaN;
   };
 }
 
-Getter first_frequency(ModelKind m, VariantKind v) {
+Getter first_frequency(ModelKind m, Variant v) {
   return result(m, v, [](const compare::VariantResult& r) {
     return r.frequencies_hz.empty() ? kNaN : r.frequencies_hz[0];
   });
@@ -153,12 +153,12 @@ const char* model_title(ModelKind m) {
 }
 
 // The variants a map holds for a model, in panel order, with their titles.
-std::vector<std::pair<VariantKind, std::string>> variants_in(const MapData& d, ModelKind m) {
-  std::vector<std::pair<VariantKind, std::string>> v;
-  if (has(d, first_frequency(m, VariantKind::Passive)))
-    v.emplace_back(VariantKind::Passive, "with passive chain");
-  if (has(d, first_frequency(m, VariantKind::NoPassive)))
-    v.emplace_back(VariantKind::NoPassive, "without passive chain");
+std::vector<std::pair<Variant, std::string>> variants_in(const MapData& d, ModelKind m) {
+  std::vector<std::pair<Variant, std::string>> v;
+  if (has(d, first_frequency(m, Variant::Passive)))
+    v.emplace_back(Variant::Passive, "with passive chain");
+  if (has(d, first_frequency(m, Variant::NoPassive)))
+    v.emplace_back(Variant::NoPassive, "without passive chain");
   return v;
 }
 
@@ -309,13 +309,13 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
   // The map keeps the centre pose's FE shape; a folder read back cannot, so solve it again.
   PoseResult p = d.map.poses[centre];
   std::optional<compare::Evaluator::FeShape> shape = d.map.centre_shape;
-  if (!shape || !p.at(ModelKind::Lumped, VariantKind::Passive).computed) {
+  if (!shape || !p.at(ModelKind::Lumped, Variant::Passive).computed) {
     compare::Evaluator ev(d.settings, compare::Selection{});
     p = ev.evaluate(xc, yc);
-    shape = ev.fe_shape(VariantKind::Passive);
+    shape = ev.fe_shape(Variant::Passive);
   }
-  const auto& fe = p.at(ModelKind::Fe, VariantKind::Passive);
-  const auto& lu = p.at(ModelKind::Lumped, VariantKind::Passive);
+  const auto& fe = p.at(ModelKind::Fe, Variant::Passive);
+  const auto& lu = p.at(ModelKind::Lumped, Variant::Passive);
   if (!fe.computed || !lu.computed || shape->nodes.empty()) return;
   const mechanism::Model model(d.settings.mech);
   mechanism::Data md;
@@ -412,18 +412,18 @@ std::vector<std::string> write_map_figures(const std::string& dir, const compare
   const MapData d = view(map);
   const fs::path p(dir);
   const double L = map.error_length();
-  const auto defl = [L](VariantKind v, int c) -> Getter {
+  const auto defl = [L](Variant v, int c) -> Getter {
     return [v, c, L](const PoseResult& r) {
       const auto e = compare::deflection_errors(r, v, L);
       return c == 0 ? e.dx : e.dy;
     };
   };
-  const auto freq = [](VariantKind v, bool lowest) -> Getter {
+  const auto freq = [](Variant v, bool lowest) -> Getter {
     return [v, lowest](const PoseResult& r) {
       return lowest ? compare::lowest_frequency_error(r, v) : compare::frequency_error(r, v, 0);
     };
   };
-  const VariantKind P = VariantKind::Passive, N = VariantKind::NoPassive;
+  const Variant P = Variant::Passive, N = Variant::NoPassive;
   std::vector<std::string> written;
   workspace_figure(d, o, p / "workspace.png", written);
   deflection_figure(d, o, ModelKind::Lumped, p / "deflection_lumped.png", written);

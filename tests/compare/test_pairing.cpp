@@ -147,7 +147,7 @@ TEST(Pairing, EvaluatorPairsLikeTheModelsDo) {
   const Settings settings{mechanism::table1(), {}, {}};
   Evaluator both(settings, {});
   Selection fe_only;
-  fe_only.model[0] = false;
+  fe_only.lumped = false;
   Evaluator fe(settings, fe_only);
   const mesh::Model model(settings.mech, settings.fe);
   const auto near = [](const std::vector<double>& a, const std::vector<double>& b) {
@@ -163,7 +163,7 @@ TEST(Pairing, EvaluatorPairsLikeTheModelsDo) {
     ASSERT_EQ(mesh::test::evaluate(model, data, {x * 1e-3, y * 1e-3, 0}),
               mechanism::Reason::Reachable);
     for (Variant v : {Variant::Passive, Variant::NoPassive}) {
-      const auto kind = v == Variant::Passive ? VariantKind::Passive : VariantKind::NoPassive;
+      const auto kind = v == Variant::Passive ? Variant::Passive : Variant::NoPassive;
       const VariantResult& ra = a.at(ModelKind::Fe, kind);
       const VariantResult& rb = b.at(ModelKind::Fe, kind);
       ASSERT_TRUE(ra.computed && rb.computed) << ra.error << rb.error;

@@ -17,7 +17,7 @@ std::vector<Selection> selections() {
   for (int m = 1; m < 4; ++m)
     for (int v = 1; v < 4; ++v) {
       Selection s;
-      s.model[0] = m & 1, s.model[1] = m & 2, s.variant[0] = v & 1, s.variant[1] = v & 2;
+      s.lumped = m & 1, s.fe = m & 2, s.passive = v & 1, s.no_passive = v & 2;
       out.push_back(s);
     }
   return out;
@@ -52,7 +52,7 @@ TEST(Columns, RowsReadBackToTheSameText) {
       r.computed = false;
       r.error = "K_r singular, at node 3 (u_y)";  // a comma, as a solver message may hold
     }
-    if (s.model[1]) poses.push_back(failed);
+    if (s.fe) poses.push_back(failed);
     for (const auto& p : poses) {
       const std::string row = t.row(p);
       const auto csv = parse_csv(t.header() + "\n" + row + "\n");

@@ -100,8 +100,7 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
             << expected.columns[c] << " at " << x << ", " << y;
       }
     }
-    EXPECT_NEAR(r.map.number(k, dy), p.at(ModelKind::Lumped, VariantKind::Passive).deflection(1),
-                0);
+    EXPECT_NEAR(r.map.number(k, dy), p.at(ModelKind::Lumped, Variant::Passive).deflection(1), 0);
   }
   EXPECT_GT(reachable, 0u);
   EXPECT_LT(reachable, o.grid.size());

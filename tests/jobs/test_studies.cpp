@@ -361,8 +361,8 @@ TEST(Study, LocalModeMetricsFollowTheirDefinitions) {
       map.poses.push_back(p);
       continue;
     }
-    auto& fe = p.at(ModelKind::Fe, VariantKind::Passive);
-    auto& lu = p.at(ModelKind::Lumped, VariantKind::Passive);
+    auto& fe = p.at(ModelKind::Fe, Variant::Passive);
+    auto& lu = p.at(ModelKind::Lumped, Variant::Passive);
     fe.computed = lu.computed = true;
     fe.frequencies_hz = poses[k].fe;
     for (int m : poses[k].match) {
