@@ -33,6 +33,11 @@ bool encode_rows(const Image& image, std::vector<std::uint8_t>& out,
     return false;
   }
   png_set_write_fn(png, &out, append_bytes, no_flush);
+  // Figures are flat colour areas, gradients and anti-aliased edges: unfiltered rows at zlib
+  // level 3 encode ~5x faster than libpng's defaults (adaptive filters, level 6) for files ~18 %
+  // larger (docs/rendering.md, "Cost").
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+  png_set_compression_level(png, 3);
   png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
@@ -89,6 +94,7 @@ std::vector<std::uint8_t> encode_png(const Image& image) {
     throw std::invalid_argument("encode_png: image size does not match its pixel buffer");
   }
   std::vector<std::uint8_t> out;
+  out.reserve(static_cast<std::size_t>(image.width) * image.height / 4);
   std::vector<std::uint8_t> row(static_cast<std::size_t>(image.width) * 3);
   if (!encode_rows(image, out, row)) throw std::runtime_error("libpng: encoding failed");
   return out;
