@@ -660,14 +660,21 @@ void draw_panel(Canvas& c, const CategoryMapPanel& panel, const Box& cell, const
   store_frame(f, layout);
 
   c.set_clip(plot.clip());
+  auto color_of = [&](int code) {
+    for (const Category& cat : panel.categories) {
+      if (cat.code == code) return Color::from(cat.color);
+    }
+    return Color::from(kUnreachableGrey);
+  };
+  // One rectangle per run of equal codes along a row: the same pixels as one per cell (the runs
+  // share the cells' edges exactly and are opaque), with far fewer triangles to rasterise.
   for (std::size_t iy = 0; iy < ny; ++iy) {
-    for (std::size_t ix = 0; ix < nx; ++ix) {
+    for (std::size_t ix = 0; ix < nx;) {
       const int code = panel.codes[iy * nx + ix];
-      Color col = Color::from(kUnreachableGrey);
-      for (const Category& cat : panel.categories) {
-        if (cat.code == code) col = Color::from(cat.color);
-      }
-      c.rect(f.px(ex[ix]), f.py(ey[iy + 1]), f.px(ex[ix + 1]), f.py(ey[iy]), col);
+      std::size_t end = ix + 1;
+      while (end < nx && panel.codes[iy * nx + end] == code) ++end;
+      c.rect(f.px(ex[ix]), f.py(ey[iy + 1]), f.px(ex[end]), f.py(ey[iy]), color_of(code));
+      ix = end;
     }
   }
   draw_overlays(c, f, panel.overlays, s);
