@@ -547,17 +547,44 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
   c.set_clip(plot.clip());
   if (any_unreachable) c.rect(plot.x0, plot.y0, plot.x1, plot.y1, Color::from(kUnreachableGrey));
   const FieldGrid extended = extend_to_boundary(field);
+  // Whole cells go to the GPU as a grid of normalised node values and are drawn a run of cells
+  // along a row at a time (a quad per run instead of per cell); runs merge only where the columns
+  // are evenly spaced, so that the cell coordinate is affine across the quad.
+  ValueGrid values;
+  values.nx = static_cast<int>(field.nx());
+  values.ny = static_cast<int>(field.ny());
+  for (double v : field.values) {
+    values.t.push_back(std::isfinite(v) ? static_cast<float>((v - lo) / (hi - lo)) : 0.0f);
+  }
+  const int grid = c.value_grid(std::move(values));
+  const double dx = (x1 - x0) / static_cast<double>(field.nx() - 1);
+  bool even_columns = true;
+  for (std::size_t ix = 0; ix + 1 < field.nx(); ++ix) {
+    if (std::abs(field.x_mm[ix + 1] - field.x_mm[ix] - dx) > 1e-6 * dx) even_columns = false;
+  }
+  auto whole = [&](std::size_t ix, std::size_t iy) {
+    return std::isfinite(field.at(ix, iy)) && std::isfinite(field.at(ix + 1, iy)) &&
+           std::isfinite(field.at(ix, iy + 1)) && std::isfinite(field.at(ix + 1, iy + 1));
+  };
   for (std::size_t iy = 0; iy + 1 < field.ny(); ++iy) {
-    for (std::size_t ix = 0; ix + 1 < field.nx(); ++ix) {
-      // Corner order of Canvas::field_cell: top-left, top-right, bottom-left, bottom-right.
-      const double v[4] = {field.at(ix, iy + 1), field.at(ix + 1, iy + 1), field.at(ix, iy),
-                           field.at(ix + 1, iy)};
-      const double x_left = f.px(field.x_mm[ix]), x_right = f.px(field.x_mm[ix + 1]);
-      const double y_top = f.py(field.y_mm[iy + 1]), y_bottom = f.py(field.y_mm[iy]);
-      if (finite4(v)) {
-        c.field_cell(x_left, y_top, x_right, y_bottom, v, map, lo, hi);
+    const double y_top = f.py(field.y_mm[iy + 1]), y_bottom = f.py(field.y_mm[iy]);
+    for (std::size_t ix = 0; ix + 1 < field.nx();) {
+      if (!whole(ix, iy)) {
+        ++ix;
         continue;
       }
+      std::size_t end = ix + 1;
+      while (even_columns && end + 1 < field.nx() && whole(end, iy)) ++end;
+      c.field_run(f.px(field.x_mm[ix]), y_top, f.px(field.x_mm[end]), y_bottom, grid,
+                  static_cast<int>(ix), static_cast<int>(end), static_cast<int>(iy), map);
+      ix = end;
+    }
+  }
+  for (std::size_t iy = 0; iy + 1 < field.ny(); ++iy) {
+    for (std::size_t ix = 0; ix + 1 < field.nx(); ++ix) {
+      if (whole(ix, iy)) continue;
+      const double x_left = f.px(field.x_mm[ix]), x_right = f.px(field.x_mm[ix + 1]);
+      const double y_top = f.py(field.y_mm[iy + 1]), y_bottom = f.py(field.y_mm[iy]);
       // A cell on the reachability boundary: fill only its reachable part (cut at the edge
       // midpoints, matching the boundary line); unreachable corners borrow their reachable
       // neighbours' mean so colours and contours continue to the boundary.

@@ -34,17 +34,32 @@ in vec2 v_uv;
 in vec4 v_corners;
 uniform int u_mode;
 uniform sampler2D u_texture;
+uniform sampler2D u_grid;
 uniform vec2 u_range;
 out vec4 o_color;
+vec4 map_color(float value) {
+  float t = clamp((value - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0);
+  return vec4(texture(u_texture, vec2((t * 255.0 + 0.5) / 256.0, 0.5)).rgb, 1.0);
+}
 void main() {
   if (u_mode == 0) {
     o_color = v_color;
   } else if (u_mode == 1) {
     float bottom = mix(v_corners.x, v_corners.y, v_uv.x);
     float top = mix(v_corners.z, v_corners.w, v_uv.x);
-    float value = mix(bottom, top, v_uv.y);
-    float t = clamp((value - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0);
-    o_color = vec4(texture(u_texture, vec2((t * 255.0 + 0.5) / 256.0, 0.5)).rgb, 1.0);
+    o_color = map_color(mix(bottom, top, v_uv.y));
+  } else if (u_mode == 3) {
+    // A run of cells: the cell under the pixel centre (clamped to the run, as a cell's own quad
+    // extrapolates at its edge), its corner order as in mode 1.
+    int first = int(floor(v_corners.x + 0.5)), end = int(floor(v_corners.y + 0.5));
+    int row = int(floor(v_corners.z + 0.5));
+    int ix = clamp(int(floor(v_uv.x)), first, end - 1);
+    float u = v_uv.x - float(ix);
+    float top_left = texelFetch(u_grid, ivec2(ix, row + 1), 0).r;
+    float top_right = texelFetch(u_grid, ivec2(ix + 1, row + 1), 0).r;
+    float bottom_left = texelFetch(u_grid, ivec2(ix, row), 0).r;
+    float bottom_right = texelFetch(u_grid, ivec2(ix + 1, row), 0).r;
+    o_color = map_color(mix(mix(top_left, top_right, u), mix(bottom_left, bottom_right, u), v_uv.y));
   } else {
     o_color = vec4(v_color.rgb, v_color.a * texture(u_texture, v_uv).r);
   }
@@ -104,13 +119,14 @@ GLuint make_program(int glsl_version) {
   return program;
 }
 
-GLuint make_texture(GLenum format, int width, int height, const void* pixels, GLint filter) {
+GLuint make_texture(GLenum format, int width, int height, const void* pixels, GLint filter,
+                    GLenum type = GL_UNSIGNED_BYTE) {
   GLuint texture = 0;
   glGenTextures(1, &texture);
   glBindTexture(GL_TEXTURE_2D, texture);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTexImage2D(GL_TEXTURE_2D, 0, format == GL_RED ? GL_R8 : GL_RGB8, width, height, 0, format,
-               GL_UNSIGNED_BYTE, pixels);
+  const GLint internal = type == GL_FLOAT ? GL_R32F : format == GL_RED ? GL_R8 : GL_RGB8;
+  glTexImage2D(GL_TEXTURE_2D, 0, internal, width, height, 0, format, type, pixels);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, filter);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, filter);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
@@ -150,12 +166,19 @@ Image render_scene(const Scene& scene, RenderTarget& target) {
           make_texture(GL_RED, bm->width, bm->height, bm->alpha.data(), GL_NEAREST));
       gl.textures.push_back(text_textures.back());
     }
+    std::vector<GLuint> grid_textures;
+    for (const ValueGrid& grid : scene.value_grids) {
+      grid_textures.push_back(
+          make_texture(GL_RED, grid.nx, grid.ny, grid.t.data(), GL_NEAREST, GL_FLOAT));
+      gl.textures.push_back(grid_textures.back());
+    }
     check_gl("uploading textures");
 
     glUseProgram(gl.program);
     glUniform2f(glGetUniformLocation(gl.program, "u_size"), static_cast<float>(scene.width),
                 static_cast<float>(scene.height));
     glUniform1i(glGetUniformLocation(gl.program, "u_texture"), 0);
+    glUniform1i(glGetUniformLocation(gl.program, "u_grid"), 1);
     const GLint mode = glGetUniformLocation(gl.program, "u_mode");
     const GLint range = glGetUniformLocation(gl.program, "u_range");
     glActiveTexture(GL_TEXTURE0);
@@ -186,6 +209,14 @@ Image render_scene(const Scene& scene, RenderTarget& target) {
         case BatchKind::field:
           glUniform1i(mode, 1);
           glUniform2f(range, batch.lo, batch.hi);
+          glBindTexture(GL_TEXTURE_2D, map_textures.at(batch.resource));
+          break;
+        case BatchKind::field_grid:
+          glUniform1i(mode, 3);
+          glUniform2f(range, batch.lo, batch.hi);
+          glActiveTexture(GL_TEXTURE1);
+          glBindTexture(GL_TEXTURE_2D, grid_textures.at(batch.grid));
+          glActiveTexture(GL_TEXTURE0);
           glBindTexture(GL_TEXTURE_2D, map_textures.at(batch.resource));
           break;
         case BatchKind::text:

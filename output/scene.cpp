@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace stiffmap::output {
 
@@ -14,7 +15,7 @@ Canvas::Canvas(int width, int height, Rgb background) {
 
 void Canvas::set_clip(std::optional<ClipRect> clip) { clip_ = clip; }
 
-Batch& Canvas::batch(BatchKind kind, int resource, float lo, float hi) {
+Batch& Canvas::batch(BatchKind kind, int resource, float lo, float hi, int grid) {
   auto same_clip = [&](const Batch& b) {
     if (b.clip.has_value() != clip_.has_value()) return false;
     if (!clip_) return true;
@@ -24,11 +25,11 @@ Batch& Canvas::batch(BatchKind kind, int resource, float lo, float hi) {
   if (!scene_.batches.empty()) {
     Batch& last = scene_.batches.back();
     if (last.kind == kind && last.resource == resource && last.lo == lo && last.hi == hi &&
-        same_clip(last)) {
+        last.grid == grid && same_clip(last)) {
       return last;
     }
   }
-  scene_.batches.push_back(Batch{kind, {}, resource, lo, hi, clip_});
+  scene_.batches.push_back(Batch{kind, {}, resource, lo, hi, clip_, grid});
   return scene_.batches.back();
 }
 
@@ -127,17 +128,47 @@ void Canvas::vline(double x, double y0, double y1, double width, Color color) {
   rect(left, std::round(y0), left + w, std::round(y1), color);
 }
 
+int Canvas::color_map_index(const ColorMap& map) {
+  for (std::size_t i = 0; i < scene_.color_maps.size(); ++i) {
+    if (scene_.color_maps[i] == &map) return static_cast<int>(i);
+  }
+  scene_.color_maps.push_back(&map);
+  return static_cast<int>(scene_.color_maps.size()) - 1;
+}
+
+int Canvas::value_grid(ValueGrid grid) {
+  scene_.value_grids.push_back(std::move(grid));
+  return static_cast<int>(scene_.value_grids.size()) - 1;
+}
+
+void Canvas::field_run(double x0, double y0, double x1, double y1, int grid, int ix0, int ix1,
+                       int iy, const ColorMap& map) {
+  Batch& b = batch(BatchKind::field_grid, color_map_index(map), 0.0f, 1.0f, grid);
+  const float run[4] = {static_cast<float>(ix0), static_cast<float>(ix1), static_cast<float>(iy),
+                        0};
+  auto push = [&](double x, double y, float u, float w) {
+    b.vertices.push_back({static_cast<float>(x),
+                          static_cast<float>(y),
+                          0,
+                          0,
+                          0,
+                          1,
+                          u,
+                          w,
+                          {run[0], run[1], run[2], run[3]}});
+  };
+  push(x0, y0, run[0], 0);
+  push(x1, y0, run[1], 0);
+  push(x1, y1, run[1], 1);
+  push(x0, y0, run[0], 0);
+  push(x1, y1, run[1], 1);
+  push(x0, y1, run[0], 1);
+}
+
 void Canvas::field_cell(double x0, double y0, double x1, double y1, const double v[4],
                         const ColorMap& map, double lo, double hi,
                         const std::vector<Eigen::Vector2d>* polygon) {
-  int index = -1;
-  for (std::size_t i = 0; i < scene_.color_maps.size(); ++i) {
-    if (scene_.color_maps[i] == &map) index = static_cast<int>(i);
-  }
-  if (index < 0) {
-    index = static_cast<int>(scene_.color_maps.size());
-    scene_.color_maps.push_back(&map);
-  }
+  const int index = color_map_index(map);
   // Values are normalised here in double precision so the GPU's floats only see [0, 1]
   // (a frequency map of 1234.5 to 1234.6 Hz would otherwise lose its contrast).
   float t[4];

@@ -35,6 +35,16 @@ enum class BatchKind {
   solid,  // triangles with per-vertex colour
   field,  // triangles whose colour is colour_map((bilinear value - lo) / (hi - lo))
   text,   // textured quads: colour times a coverage bitmap
+  // Quads over runs of whole cells of a value grid: (u, v) are the grid column (across the run)
+  // and rows down from the cells' top edge, corners = {first column, end column, row, 0}; the
+  // colour is colour_map(bilinear value of the cell's four nodes), as for `field`.
+  field_grid,
+};
+
+// Node values of a grid, already normalised to the colour range, row-major (row 0 at the bottom).
+struct ValueGrid {
+  int nx = 0, ny = 0;
+  std::vector<float> t;
 };
 
 struct Batch {
@@ -43,6 +53,7 @@ struct Batch {
   int resource = -1;  // field: index into Scene::color_maps; text: index into Scene::bitmaps
   float lo = 0, hi = 1;
   std::optional<ClipRect> clip;
+  int grid = -1;  // field_grid: index into Scene::value_grids
 };
 
 struct Scene {
@@ -51,6 +62,7 @@ struct Scene {
   std::vector<Batch> batches;
   std::vector<const TextBitmap*> bitmaps;
   std::vector<const ColorMap*> color_maps;
+  std::vector<ValueGrid> value_grids;
 };
 
 enum class HAlign { left, center, right };
@@ -90,6 +102,16 @@ class Canvas {
                   const ColorMap& map, double lo, double hi,
                   const std::vector<Eigen::Vector2d>* polygon = nullptr);
 
+  // Adds a grid of node values (normalised to [lo, hi] of the map it is drawn with) for
+  // field_run; returns its index.
+  int value_grid(ValueGrid grid);
+  // Cells ix0 .. ix1-1 of row iy of value grid `grid` (nodes iy at the bottom edge y1, iy+1 at the
+  // top edge y0), filling [x0,x1]×[y0,y1] (pixels; columns must be evenly spaced across it),
+  // coloured through `map` like field_cell: the same pixels as one field_cell per cell, with two
+  // triangles for the whole run.
+  void field_run(double x0, double y0, double x1, double y1, int grid, int ix0, int ix1, int iy,
+                 const ColorMap& map);
+
   // Draws text anchored at (x, y); rotated = reads bottom-to-top (for vertical axis labels).
   // Returns the drawn box.
   ClipRect text(std::string_view s, double x, double y, int size, Color color,
@@ -101,7 +123,8 @@ class Canvas {
   const Scene& scene() const { return scene_; }
 
  private:
-  Batch& batch(BatchKind kind, int resource = -1, float lo = 0, float hi = 1);
+  Batch& batch(BatchKind kind, int resource = -1, float lo = 0, float hi = 1, int grid = -1);
+  int color_map_index(const ColorMap& map);
   void push_solid(Eigen::Vector2d p, Color c);
 
   Scene scene_;
