@@ -971,7 +971,10 @@ Image render_figure(const Figure& figure) {
 }
 
 void save_figure(const Figure& figure, const std::filesystem::path& path) {
-  write_png(render_figure(figure), path);
+  // One pixel buffer per thread, reused from figure to figure (its pages stay mapped).
+  thread_local Image image;
+  render_scene(draw_figure(figure).scene, thread_render_target(), image);
+  write_png(image, path);
 }
 
 }  // namespace stiffmap::output

@@ -7,6 +7,7 @@
 #include <GL/glext.h>
 
 #include <string>
+#include <vector>
 
 namespace stiffmap::output {
 
@@ -23,8 +24,11 @@ class GlFramebuffer {
   ~GlFramebuffer();
 
   void bind(int width, int height, int samples);
-  // Resolves (if multisampled) and reads RGBA rows, flipped to top-down.
+  // Resolves (if multisampled) and reads RGBA rows, flipped to top-down, alpha 255.
   std::vector<unsigned char> read();
+  // The same into `out`, reusing its capacity: a fresh 8 MB buffer per figure costs more in page
+  // faults than the read itself.
+  void read(std::vector<unsigned char>& out);
   void release();
   int width() const { return width_; }
   int height() const { return height_; }
@@ -33,6 +37,8 @@ class GlFramebuffer {
   void create(int width, int height, int samples);
 
   int width_ = 0, height_ = 0, samples_ = 0;
+  int pack_invert_ = -1;                  // GL_MESA_pack_invert: -1 not yet asked, 0 no, 1 yes
+  std::vector<unsigned char> bottom_up_;  // without pack_invert: rows as read, before flipping
   GLuint draw_fbo_ = 0, draw_rb_ = 0, resolve_fbo_ = 0, resolve_rb_ = 0;
 };
 

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 #include <vector>
 
@@ -81,6 +82,21 @@ void GlFramebuffer::bind(int width, int height, int samples) {
 }
 
 std::vector<unsigned char> GlFramebuffer::read() {
+  std::vector<unsigned char> out;
+  read(out);
+  return out;
+}
+
+void GlFramebuffer::read(std::vector<unsigned char>& out) {
+  if (pack_invert_ < 0) {
+    pack_invert_ = 0;
+    GLint n = 0;
+    glGetIntegerv(GL_NUM_EXTENSIONS, &n);
+    for (GLint i = 0; i < n; ++i) {
+      const char* name = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, i));
+      if (name != nullptr && std::strcmp(name, "GL_MESA_pack_invert") == 0) pack_invert_ = 1;
+    }
+  }
   if (draw_fbo_ != resolve_fbo_) {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo_);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo_);
@@ -88,18 +104,25 @@ std::vector<unsigned char> GlFramebuffer::read() {
                       GL_NEAREST);
   }
   glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo_);
-  std::vector<unsigned char> bottom_up(static_cast<std::size_t>(width_) * height_ * 4);
+  const std::size_t row = static_cast<std::size_t>(width_) * 4;
+  const std::size_t size = row * static_cast<std::size_t>(height_);
+  out.resize(size);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up.data());
+  if (pack_invert_ == 1) {
+    // Rows come top-down straight into `out`.
+    glPixelStorei(GL_PACK_INVERT_MESA, GL_TRUE);
+    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, out.data());
+    glPixelStorei(GL_PACK_INVERT_MESA, GL_FALSE);
+  } else {
+    bottom_up_.resize(size);
+    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up_.data());
+    for (int y = 0; y < height_; ++y) {
+      std::copy_n(bottom_up_.data() + (height_ - 1 - y) * row, row, out.data() + y * row);
+    }
+  }
   check_gl("reading the framebuffer");
   glFinish();
-  const std::size_t row = static_cast<std::size_t>(width_) * 4;
-  std::vector<unsigned char> top_down(bottom_up.size());
-  for (int y = 0; y < height_; ++y) {
-    std::copy_n(bottom_up.data() + (height_ - 1 - y) * row, row, top_down.data() + y * row);
-  }
-  for (std::size_t i = 3; i < top_down.size(); i += 4) top_down[i] = 255;
-  return top_down;
+  for (std::size_t i = 3; i < size; i += 4) out[i] = 255;
 }
 
 }  // namespace stiffmap::output

@@ -137,6 +137,12 @@ GLuint make_texture(GLenum format, int width, int height, const void* pixels, GL
 }  // namespace
 
 Image render_scene(const Scene& scene, RenderTarget& target) {
+  Image image;
+  render_scene(scene, target, image);
+  return image;
+}
+
+void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
   target.begin(scene.width, scene.height);
   {
     GlResources gl;
@@ -231,7 +237,7 @@ Image render_scene(const Scene& scene, RenderTarget& target) {
     glDisable(GL_SCISSOR_TEST);
     check_gl("drawing the scene");
   }
-  return target.read_rgba();
+  target.read_rgba_into(image);
 }
 
 Image render_scene(const Scene& scene) { return render_scene(scene, thread_render_target()); }

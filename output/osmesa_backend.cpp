@@ -70,10 +70,14 @@ class OsmesaBackend final : public RenderTarget {
 
   Image read_rgba() override {
     Image image;
-    image.rgba = framebuffer_.read();
+    read_rgba_into(image);
+    return image;
+  }
+
+  void read_rgba_into(Image& image) override {
+    framebuffer_.read(image.rgba);
     image.width = framebuffer_.width();
     image.height = framebuffer_.height();
-    return image;
   }
 
   std::string describe() const override { return description_; }

@@ -18,6 +18,8 @@ class RenderTarget {
   virtual void begin(int width, int height) = 0;
   // Reads the framebuffer drawn since begin(), rows top to bottom, alpha 255.
   virtual Image read_rgba() = 0;
+  // The same into `image`, which backends may fill reusing its pixel buffer's capacity.
+  virtual void read_rgba_into(Image& image) { image = read_rgba(); }
   // "<backend>: <GL_VERSION> (<GL_RENDERER>)".
   virtual std::string describe() const = 0;
   // 330 for a 3.3+ context, 130 for a 3.0-3.2 one.
@@ -33,6 +35,8 @@ RenderTarget& thread_render_target();
 
 // Draws a scene with GL into `target`. Throws std::runtime_error on a GL error.
 Image render_scene(const Scene& scene, RenderTarget& target);
+// The same into `image` (see RenderTarget::read_rgba_into), for callers that render many scenes.
+void render_scene(const Scene& scene, RenderTarget& target, Image& image);
 Image render_scene(const Scene& scene);
 
 }  // namespace stiffmap::output
