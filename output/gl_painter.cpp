@@ -1,4 +1,5 @@
 #include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -82,14 +83,11 @@ GLuint compile(GLenum type, const std::string& source) {
   return shader;
 }
 
+// The textures of one scene.
 struct GlResources {
-  GLuint program = 0, vao = 0, vbo = 0;
   std::vector<GLuint> textures;
   ~GlResources() {
     if (!textures.empty()) glDeleteTextures(static_cast<GLsizei>(textures.size()), textures.data());
-    if (vbo != 0) glDeleteBuffers(1, &vbo);
-    if (vao != 0) glDeleteVertexArrays(1, &vao);
-    if (program != 0) glDeleteProgram(program);
   }
 };
 
@@ -134,23 +132,24 @@ GLuint make_texture(GLenum format, int width, int height, const void* pixels, GL
   return texture;
 }
 
-}  // namespace
+// Kept in RenderTarget::painter_state: compiling the program (and the driver's shader variants)
+// and growing a vertex buffer batch by batch once per figure cost more than drawing small ones.
+struct Painter {
+  GLuint program = 0, vao = 0, vbo = 0;
+  std::size_t vbo_bytes = 0;
+  GLint size = -1, texture = -1, grid = -1, mode = -1, range = -1;
 
-Image render_scene(const Scene& scene, RenderTarget& target) {
-  Image image;
-  render_scene(scene, target, image);
-  return image;
-}
-
-void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
-  target.begin(scene.width, scene.height);
-  {
-    GlResources gl;
-    gl.program = make_program(target.glsl_version());
-    glGenVertexArrays(1, &gl.vao);
-    glBindVertexArray(gl.vao);
-    glGenBuffers(1, &gl.vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, gl.vbo);
+  explicit Painter(int glsl_version) {
+    program = make_program(glsl_version);
+    size = glGetUniformLocation(program, "u_size");
+    texture = glGetUniformLocation(program, "u_texture");
+    grid = glGetUniformLocation(program, "u_grid");
+    mode = glGetUniformLocation(program, "u_mode");
+    range = glGetUniformLocation(program, "u_range");
+    glGenVertexArrays(1, &vao);
+    glBindVertexArray(vao);
+    glGenBuffers(1, &vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
     const auto stride = static_cast<GLsizei>(sizeof(Vertex));
     glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, stride,
                           reinterpret_cast<void*>(offsetof(Vertex, x)));
@@ -161,6 +160,59 @@ void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
     glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, stride,
                           reinterpret_cast<void*>(offsetof(Vertex, corners)));
     for (GLuint i = 0; i < 4; ++i) glEnableVertexAttribArray(i);
+    check_gl("setting up the painter");
+  }
+  Painter(const Painter&) = delete;
+  Painter& operator=(const Painter&) = delete;
+  ~Painter() {
+    if (vbo != 0) glDeleteBuffers(1, &vbo);
+    if (vao != 0) glDeleteVertexArrays(1, &vao);
+    if (program != 0) glDeleteProgram(program);
+  }
+
+  // Uploads every batch's vertices into the one buffer (grown, never shrunk); returns each
+  // batch's first vertex.
+  std::vector<GLint> upload(const Scene& scene) {
+    std::vector<GLint> first;
+    std::size_t total = 0;
+    for (const Batch& b : scene.batches) {
+      first.push_back(static_cast<GLint>(total));
+      total += b.vertices.size();
+    }
+    glBindVertexArray(vao);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    const std::size_t bytes = total * sizeof(Vertex);
+    if (bytes > vbo_bytes) {
+      vbo_bytes = std::max(bytes, vbo_bytes + vbo_bytes / 2);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vbo_bytes), nullptr, GL_DYNAMIC_DRAW);
+    }
+    for (std::size_t i = 0; i < scene.batches.size(); ++i) {
+      const auto& v = scene.batches[i].vertices;
+      if (v.empty()) continue;
+      glBufferSubData(GL_ARRAY_BUFFER, static_cast<GLintptr>(first[i] * sizeof(Vertex)),
+                      static_cast<GLsizeiptr>(v.size() * sizeof(Vertex)), v.data());
+    }
+    check_gl("uploading vertices");
+    return first;
+  }
+};
+
+}  // namespace
+
+Image render_scene(const Scene& scene, RenderTarget& target) {
+  Image image;
+  render_scene(scene, target, image);
+  return image;
+}
+
+void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
+  target.begin(scene.width, scene.height);
+  if (!target.painter_state)
+    target.painter_state = std::make_shared<Painter>(target.glsl_version());
+  Painter& painter = *static_cast<Painter*>(target.painter_state.get());
+  {
+    GlResources gl;
+    const std::vector<GLint> first = painter.upload(scene);
 
     std::vector<GLuint> map_textures, text_textures;
     for (const ColorMap* map : scene.color_maps) {
@@ -180,13 +232,11 @@ void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
     }
     check_gl("uploading textures");
 
-    glUseProgram(gl.program);
-    glUniform2f(glGetUniformLocation(gl.program, "u_size"), static_cast<float>(scene.width),
-                static_cast<float>(scene.height));
-    glUniform1i(glGetUniformLocation(gl.program, "u_texture"), 0);
-    glUniform1i(glGetUniformLocation(gl.program, "u_grid"), 1);
-    const GLint mode = glGetUniformLocation(gl.program, "u_mode");
-    const GLint range = glGetUniformLocation(gl.program, "u_range");
+    glUseProgram(painter.program);
+    glUniform2f(painter.size, static_cast<float>(scene.width), static_cast<float>(scene.height));
+    glUniform1i(painter.texture, 0);
+    glUniform1i(painter.grid, 1);
+    const GLint mode = painter.mode, range = painter.range;
     glActiveTexture(GL_TEXTURE0);
 
     glDisable(GL_DEPTH_TEST);
@@ -198,7 +248,8 @@ void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
                  1.f);
     glClear(GL_COLOR_BUFFER_BIT);
 
-    for (const Batch& batch : scene.batches) {
+    for (std::size_t i = 0; i < scene.batches.size(); ++i) {
+      const Batch& batch = scene.batches[i];
       if (batch.vertices.empty()) continue;
       if (batch.clip) {
         glEnable(GL_SCISSOR_TEST);
@@ -230,9 +281,7 @@ void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
           glBindTexture(GL_TEXTURE_2D, text_textures.at(batch.resource));
           break;
       }
-      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(batch.vertices.size() * sizeof(Vertex)),
-                   batch.vertices.data(), GL_STREAM_DRAW);
-      glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(batch.vertices.size()));
+      glDrawArrays(GL_TRIANGLES, first[i], static_cast<GLsizei>(batch.vertices.size()));
     }
     glDisable(GL_SCISSOR_TEST);
     check_gl("drawing the scene");

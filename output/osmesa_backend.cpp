@@ -57,6 +57,7 @@ class OsmesaBackend final : public RenderTarget {
 
   ~OsmesaBackend() override {
     make_current();
+    painter_state.reset();
     framebuffer_.release();
     OSMesaMakeCurrent(nullptr, nullptr, GL_UNSIGNED_BYTE, 0, 0);
     OSMesaDestroyContext(context_);

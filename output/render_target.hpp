@@ -24,6 +24,11 @@ class RenderTarget {
   virtual std::string describe() const = 0;
   // 330 for a 3.3+ context, 130 for a 3.0-3.2 one.
   virtual int glsl_version() const = 0;
+
+  // GL objects that render_scene keeps from scene to scene in this target's context (shader
+  // program, vertex array and buffer). A backend resets it, with its context current, before it
+  // destroys the context.
+  std::shared_ptr<void> painter_state;
 };
 
 // OSMesa: asks for a 3.3 core profile, falls back to a legacy context. Throws std::runtime_error
