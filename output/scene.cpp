@@ -89,10 +89,36 @@ void Canvas::polyline(const std::vector<Eigen::Vector2d>& input, const LineStyle
   if (points.size() < 2) return;
   const bool round_joins = style.width > 1.2;
   if (style.dash.empty()) {
-    for (std::size_t i = 0; i + 1 < points.size(); ++i) {
-      segment(points[i], points[i + 1], style);
-      if (round_joins && (i + 2 < points.size() || closed)) {
-        circle(points[i + 1], 0.5 * style.width, style.color);
+    auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return a.x() * b.y() - a.y() * b.x();
+    };
+    // Consecutive segments along one straight line are drawn as one: the same band of pixels in
+    // two triangles instead of two per segment plus a join (contours and reachability outlines
+    // are long runs of collinear marching-squares segments).
+    std::vector<Eigen::Vector2d> kept{points.front()};
+    for (std::size_t i = 1; i + 1 < points.size(); ++i) {
+      const Eigen::Vector2d d1 = points[i] - kept.back(), d2 = points[i + 1] - points[i];
+      const bool straight =
+          d1.dot(d2) > 0 && std::abs(cross(d1, d2)) <= 1e-9 * d1.norm() * d2.norm();
+      if (!straight) kept.push_back(points[i]);
+    }
+    kept.push_back(points.back());
+    // An opaque line's round join is left out where the line turns by less than ~2.6°: it would
+    // cover under 0.05 px beyond the segments. (A translucent one keeps it: overlaps blend.)
+    auto needs_join = [&](const Eigen::Vector2d& d1, const Eigen::Vector2d& d2) {
+      return style.color.a < 1 || d1.dot(d2) < 0.999 * d1.norm() * d2.norm();
+    };
+    for (std::size_t i = 0; i + 1 < kept.size(); ++i) {
+      segment(kept[i], kept[i + 1], style);
+      if (!round_joins) continue;
+      if (i + 2 < kept.size()) {
+        if (needs_join(kept[i + 1] - kept[i], kept[i + 2] - kept[i + 1])) {
+          circle(kept[i + 1], 0.5 * style.width, style.color);
+        }
+      } else if (closed && kept.size() > 2) {
+        if (needs_join(kept[i + 1] - kept[i], kept[1] - kept[0])) {
+          circle(kept[i + 1], 0.5 * style.width, style.color);
+        }
       }
     }
     return;
