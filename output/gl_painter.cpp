@@ -259,6 +259,13 @@ void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
       } else {
         glDisable(GL_SCISSOR_TEST);
       }
+      // Field colours are opaque: blending them is the identity, at a read-modify-write per
+      // sample.
+      if (batch.kind == BatchKind::field || batch.kind == BatchKind::field_grid) {
+        glDisable(GL_BLEND);
+      } else {
+        glEnable(GL_BLEND);
+      }
       switch (batch.kind) {
         case BatchKind::solid:
           glUniform1i(mode, 0);
