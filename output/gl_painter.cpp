@@ -50,17 +50,13 @@ void main() {
     float top = mix(v_corners.z, v_corners.w, v_uv.x);
     o_color = map_color(mix(bottom, top, v_uv.y));
   } else if (u_mode == 3) {
-    // A run of cells: the cell under the pixel centre (clamped to the run, as a cell's own quad
-    // extrapolates at its edge), its corner order as in mode 1.
-    int first = int(floor(v_corners.x + 0.5)), end = int(floor(v_corners.y + 0.5));
-    int row = int(floor(v_corners.z + 0.5));
-    int ix = clamp(int(floor(v_uv.x)), first, end - 1);
-    float u = v_uv.x - float(ix);
-    float top_left = texelFetch(u_grid, ivec2(ix, row + 1), 0).r;
-    float top_right = texelFetch(u_grid, ivec2(ix + 1, row + 1), 0).r;
-    float bottom_left = texelFetch(u_grid, ivec2(ix, row), 0).r;
-    float bottom_right = texelFetch(u_grid, ivec2(ix + 1, row), 0).r;
-    o_color = map_color(mix(mix(top_left, top_right, u), mix(bottom_left, bottom_right, u), v_uv.y));
+    // A run of cells: the grid texture's own bilinear filter between the nodes (texel centres),
+    // at the pixel centre clamped into the run (a partly covered edge pixel takes the colour at
+    // the run's edge).
+    vec2 size = vec2(textureSize(u_grid, 0));
+    vec2 node = vec2(clamp(v_uv.x, v_corners.x, v_corners.y),
+                     v_corners.z + 1.0 - clamp(v_uv.y, 0.0, 1.0));
+    o_color = map_color(texture(u_grid, (node + 0.5) / size).r);
   } else {
     o_color = vec4(v_color.rgb, v_color.a * texture(u_texture, v_uv).r);
   }
@@ -227,7 +223,7 @@ void render_scene(const Scene& scene, RenderTarget& target, Image& image) {
     std::vector<GLuint> grid_textures;
     for (const ValueGrid& grid : scene.value_grids) {
       grid_textures.push_back(
-          make_texture(GL_RED, grid.nx, grid.ny, grid.t.data(), GL_NEAREST, GL_FLOAT));
+          make_texture(GL_RED, grid.nx, grid.ny, grid.t.data(), GL_LINEAR, GL_FLOAT));
       gl.textures.push_back(grid_textures.back());
     }
     check_gl("uploading textures");

@@ -20,8 +20,9 @@ TEST(RenderTarget, DrawsSolidRectangleAtTopLeft) {
   EXPECT_EQ(image.at(2, 30), (so::Rgb{255, 255, 255}));  // rows are top-down
 }
 
-// A run of grid cells drawn as one quad (values looked up in a grid texture) gives the pixels of
-// one field_cell per cell, to within one colour level (floating-point order in the shader).
+// A run of grid cells drawn as one quad (values filtered from a grid texture) gives the pixels of
+// one field_cell per cell, to within two colour levels (the texture filter's float weights, and
+// partly covered edge pixels coloured at the run's edge rather than extrapolated).
 TEST(RenderTarget, FieldRunMatchesCellByCell) {
   const int nx = 9, ny = 4;
   const double x0 = 3.3, y0 = 2.7, cell_w = 23.4, cell_h = 17.9;
@@ -56,6 +57,6 @@ TEST(RenderTarget, FieldRunMatchesCellByCell) {
   for (std::size_t i = 0; i < a.rgba.size(); ++i) {
     worst = std::max(worst, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
   }
-  EXPECT_LE(worst, 1);
+  EXPECT_LE(worst, 2);
   EXPECT_NE(a.at(100, 30), (so::Rgb{255, 255, 255}));  // the field was drawn
 }
