@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace stiffmap::output {
 
@@ -14,7 +15,7 @@ Canvas::Canvas(int width, int height, Rgb background) {
 
 void Canvas::set_clip(std::optional<ClipRect> clip) { clip_ = clip; }
 
-Batch& Canvas::batch(BatchKind kind, int resource, float lo, float hi) {
+Batch& Canvas::batch(BatchKind kind, int resource, float lo, float hi, int grid) {
   auto same_clip = [&](const Batch& b) {
     if (b.clip.has_value() != clip_.has_value()) return false;
     if (!clip_) return true;
@@ -24,11 +25,11 @@ Batch& Canvas::batch(BatchKind kind, int resource, float lo, float hi) {
   if (!scene_.batches.empty()) {
     Batch& last = scene_.batches.back();
     if (last.kind == kind && last.resource == resource && last.lo == lo && last.hi == hi &&
-        same_clip(last)) {
+        last.grid == grid && same_clip(last)) {
       return last;
     }
   }
-  scene_.batches.push_back(Batch{kind, {}, resource, lo, hi, clip_});
+  scene_.batches.push_back(Batch{kind, {}, resource, lo, hi, clip_, grid});
   return scene_.batches.back();
 }
 
@@ -88,10 +89,36 @@ void Canvas::polyline(const std::vector<Eigen::Vector2d>& input, const LineStyle
   if (points.size() < 2) return;
   const bool round_joins = style.width > 1.2;
   if (style.dash.empty()) {
-    for (std::size_t i = 0; i + 1 < points.size(); ++i) {
-      segment(points[i], points[i + 1], style);
-      if (round_joins && (i + 2 < points.size() || closed)) {
-        circle(points[i + 1], 0.5 * style.width, style.color);
+    auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return a.x() * b.y() - a.y() * b.x();
+    };
+    // Consecutive segments along one straight line are drawn as one: the same band of pixels in
+    // two triangles instead of two per segment plus a join (contours and reachability outlines
+    // are long runs of collinear marching-squares segments).
+    std::vector<Eigen::Vector2d> kept{points.front()};
+    for (std::size_t i = 1; i + 1 < points.size(); ++i) {
+      const Eigen::Vector2d d1 = points[i] - kept.back(), d2 = points[i + 1] - points[i];
+      const bool straight =
+          d1.dot(d2) > 0 && std::abs(cross(d1, d2)) <= 1e-9 * d1.norm() * d2.norm();
+      if (!straight) kept.push_back(points[i]);
+    }
+    kept.push_back(points.back());
+    // An opaque line's round join is left out where the line turns by less than ~2.6°: it would
+    // cover under 0.05 px beyond the segments. (A translucent one keeps it: overlaps blend.)
+    auto needs_join = [&](const Eigen::Vector2d& d1, const Eigen::Vector2d& d2) {
+      return style.color.a < 1 || d1.dot(d2) < 0.999 * d1.norm() * d2.norm();
+    };
+    for (std::size_t i = 0; i + 1 < kept.size(); ++i) {
+      segment(kept[i], kept[i + 1], style);
+      if (!round_joins) continue;
+      if (i + 2 < kept.size()) {
+        if (needs_join(kept[i + 1] - kept[i], kept[i + 2] - kept[i + 1])) {
+          circle(kept[i + 1], 0.5 * style.width, style.color);
+        }
+      } else if (closed && kept.size() > 2) {
+        if (needs_join(kept[i + 1] - kept[i], kept[1] - kept[0])) {
+          circle(kept[i + 1], 0.5 * style.width, style.color);
+        }
       }
     }
     return;
@@ -127,17 +154,47 @@ void Canvas::vline(double x, double y0, double y1, double width, Color color) {
   rect(left, std::round(y0), left + w, std::round(y1), color);
 }
 
+int Canvas::color_map_index(const ColorMap& map) {
+  for (std::size_t i = 0; i < scene_.color_maps.size(); ++i) {
+    if (scene_.color_maps[i] == &map) return static_cast<int>(i);
+  }
+  scene_.color_maps.push_back(&map);
+  return static_cast<int>(scene_.color_maps.size()) - 1;
+}
+
+int Canvas::value_grid(ValueGrid grid) {
+  scene_.value_grids.push_back(std::move(grid));
+  return static_cast<int>(scene_.value_grids.size()) - 1;
+}
+
+void Canvas::field_run(double x0, double y0, double x1, double y1, int grid, int ix0, int ix1,
+                       int iy, const ColorMap& map) {
+  Batch& b = batch(BatchKind::field_grid, color_map_index(map), 0.0f, 1.0f, grid);
+  const float run[4] = {static_cast<float>(ix0), static_cast<float>(ix1), static_cast<float>(iy),
+                        0};
+  auto push = [&](double x, double y, float u, float w) {
+    b.vertices.push_back({static_cast<float>(x),
+                          static_cast<float>(y),
+                          0,
+                          0,
+                          0,
+                          1,
+                          u,
+                          w,
+                          {run[0], run[1], run[2], run[3]}});
+  };
+  push(x0, y0, run[0], 0);
+  push(x1, y0, run[1], 0);
+  push(x1, y1, run[1], 1);
+  push(x0, y0, run[0], 0);
+  push(x1, y1, run[1], 1);
+  push(x0, y1, run[0], 1);
+}
+
 void Canvas::field_cell(double x0, double y0, double x1, double y1, const double v[4],
                         const ColorMap& map, double lo, double hi,
                         const std::vector<Eigen::Vector2d>* polygon) {
-  int index = -1;
-  for (std::size_t i = 0; i < scene_.color_maps.size(); ++i) {
-    if (scene_.color_maps[i] == &map) index = static_cast<int>(i);
-  }
-  if (index < 0) {
-    index = static_cast<int>(scene_.color_maps.size());
-    scene_.color_maps.push_back(&map);
-  }
+  const int index = color_map_index(map);
   // Values are normalised here in double precision so the GPU's floats only see [0, 1]
   // (a frequency map of 1234.5 to 1234.6 Hz would otherwise lose its contrast).
   float t[4];
