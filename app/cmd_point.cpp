@@ -11,7 +11,8 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
     std::cerr << "stiffmap point: error: the pose must be two finite numbers in mm\n";
     return kExitBadInput;
   }
-  const compare::PoseResult r = io::evaluate_point(settings, args.x_mm * 1e-3, args.y_mm * 1e-3);
+  compare::Evaluator evaluator(settings, compare::Selection{});
+  const compare::PoseRecord r = evaluator.record(args.x_mm, args.y_mm);
   if (args.json)
     std::cout << io::point_json(settings, r).dump(1) << "\n";
   else

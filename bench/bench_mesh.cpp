@@ -84,7 +84,7 @@ void BM_Pose(benchmark::State& state) {
   const auto poses = row_poses(mechanism::Model(settings.mech));
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(ev.evaluate(poses[i].x * 1e3, poses[i].y * 1e3, true));
+    benchmark::DoNotOptimize(ev.record(poses[i].x * 1e3, poses[i].y * 1e3, true));
     i = (i + 1) % poses.size();
   }
 }

@@ -8,7 +8,13 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }
 
-DeflectionErrors deflection_errors(const PoseResult& p, Variant v, double L) {
+double relative(double a, double b) {
+  if (!std::isfinite(a) || !std::isfinite(b) || b == 0)
+    return std::numeric_limits<double>::quiet_NaN();
+  return (a - b) / std::abs(b);
+}
+
+DeflectionErrors deflection_errors(const PoseRecord& p, Variant v, double L) {
   DeflectionErrors e{kNaN, kNaN, kNaN, kNaN};
   const VariantResult& l = p.at(ModelKind::Lumped, v);
   const VariantResult& f = p.at(ModelKind::Fe, v);
@@ -32,14 +38,14 @@ double paired_frequency(const VariantResult& fe, int i) {
   return j >= 0 && j < static_cast<int>(fe.frequencies_hz.size()) ? fe.frequencies_hz[j] : kNaN;
 }
 
-double frequency_error(const PoseResult& p, Variant v, int i) {
+double frequency_error(const PoseRecord& p, Variant v, int i) {
   const VariantResult& l = p.at(ModelKind::Lumped, v);
   const VariantResult& f = p.at(ModelKind::Fe, v);
   if (!l.computed || !f.computed || i >= static_cast<int>(l.frequencies_hz.size())) return kNaN;
   return relative(l.frequencies_hz[i], paired_frequency(f, i));
 }
 
-double lowest_frequency_error(const PoseResult& p, Variant v) {
+double lowest_frequency_error(const PoseRecord& p, Variant v) {
   const VariantResult& l = p.at(ModelKind::Lumped, v);
   const VariantResult& f = p.at(ModelKind::Fe, v);
   if (!l.computed || !f.computed || l.frequencies_hz.empty() || f.frequencies_hz.empty())

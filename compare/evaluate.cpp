@@ -75,21 +75,15 @@ struct Evaluator::Impl {
   Pairing pairing;
 };
 
-double relative(double a, double b) {
-  if (!std::isfinite(a) || !std::isfinite(b) || b == 0)
-    return std::numeric_limits<double>::quiet_NaN();
-  return (a - b) / std::abs(b);
-}
-
 Evaluator::Evaluator(const Settings& settings, Selection selection)
     : impl_(std::make_unique<Impl>(settings, selection)) {}
 Evaluator::~Evaluator() = default;
 Evaluator::Evaluator(Evaluator&&) noexcept = default;
 Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
 
-PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
+PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
   Impl& m = *impl_;
-  PoseResult out;
+  PoseRecord out;
   out.x_mm = x_mm;
   out.y_mm = y_mm;
   const mechanism::Pose pose{x_mm * 1e-3, y_mm * 1e-3, 0.0};
@@ -98,7 +92,7 @@ PoseResult Evaluator::evaluate(double x_mm, double y_mm, bool warm) {
   out.ik_seconds = seconds_since(t0);
   if (out.reason != mechanism::Reason::Reachable) return out;
   const mechanism::Data& md = m.mech;
-  out.joints = {md.q1, md.q2, md.phi, md.cursor_length};
+  out.joints = {md.q1, md.q2, md.phi, md.cursor_length, md.joints};
 
   // Every model below works on md: the inverse kinematics is not solved again.
   bool lumped_done[2] = {false, false};

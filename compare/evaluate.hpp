@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "compare/settings.hpp"
+#include "mechanism/model.hpp"
 #include "mechanism/reason.hpp"
 #include "mechanism/variant.hpp"
 #include "mesh/seconds.hpp"
@@ -60,9 +61,11 @@ struct VariantResult {
 
 struct Joints {
   double q1 = 0, q2 = 0, phi = 0, cursor_length = 0;  // rad, rad, rad, m
+  mechanism::Joints points;                           // every joint's position, m
 };
 
-struct PoseResult {
+// The pose record: everything one pose computes, typed, from which every file is written.
+struct PoseRecord {
   double x_mm = 0, y_mm = 0;
   mechanism::Reason reason = mechanism::Reason::Reachable;
   Joints joints;
@@ -84,9 +87,11 @@ class Evaluator {
   Evaluator(Evaluator&&) noexcept;
   Evaluator& operator=(Evaluator&&) noexcept;
 
-  PoseResult evaluate(double x_mm, double y_mm, bool warm = false);
+  // B at (x_mm, y_mm), theta_B = 0. The position stays in the millimetres the user gave (it is
+  // the grid coordinate written back unchanged); it becomes metres here, once.
+  PoseRecord record(double x_mm, double y_mm, bool warm = false);
 
-  // After evaluate(): node coordinates, element connectivity and mode shapes of the last FE
+  // After record(): node coordinates, element connectivity and mode shapes of the last FE
   // solve of a variant, for drawing (empty when the FE did not run).
   struct FeShape {
     std::vector<Eigen::Vector2d> nodes;
@@ -99,8 +104,5 @@ class Evaluator {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// Relative difference (a - b) / |b|; NaN when b is 0 or either is not finite.
-double relative(double a, double b);
 
 }  // namespace stiffmap::compare

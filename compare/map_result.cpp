@@ -6,7 +6,7 @@
 
 namespace stiffmap::compare {
 
-PoseTiming timing_of(const PoseResult& p) {
+PoseTiming timing_of(const PoseRecord& p) {
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   const bool reachable = p.reason == mechanism::Reason::Reachable;
   PoseTiming t;

@@ -18,13 +18,13 @@ struct PoseTiming {
   double stage_us[2][5] = {};  // [variant][mesh, assemble, factor, static, eigen]
 };
 
-PoseTiming timing_of(const PoseResult& p);
+PoseTiming timing_of(const PoseRecord& p);
 
 struct MapResult {
   Settings settings;
   Selection selection;
   Grid grid;
-  std::vector<PoseResult> poses;   // grid order, k = iy * nx + ix
+  std::vector<PoseRecord> poses;   // grid order, k = iy * nx + ix
   std::vector<PoseTiming> timing;  // the same order
   std::vector<char> line_done;     // [iy]: every pose of grid line iy is in `poses`
   // The FE mesh and modes (passive chain) at centre(), when this run computed that pose.

@@ -35,18 +35,4 @@ class ModelError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
-// Thrown by the throwing convenience wrappers when a Status is not ok.
-class SolveError : public std::runtime_error {
- public:
-  explicit SolveError(Status s) : std::runtime_error(s.message), status_(std::move(s)) {}
-  const Status& status() const { return status_; }
-
- private:
-  Status status_;
-};
-
-inline void throw_if_failed(Status s) {
-  if (!s.ok()) throw SolveError(std::move(s));
-}
-
 }  // namespace stiffmap::fem

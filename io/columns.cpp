@@ -13,11 +13,11 @@ namespace {
 using compare::kModels;
 using compare::kVariants;
 using compare::ModelKind;
-using compare::PoseResult;
+using compare::PoseRecord;
 using compare::PoseTiming;
 using compare::Variant;
 using compare::VariantResult;
-using Col = Column<PoseResult>;
+using Col = Column<PoseRecord>;
 using TCol = Column<PoseTiming>;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -38,8 +38,8 @@ void grow(std::vector<T>& v, std::size_t n, T fill) {
   if (v.size() < n) v.resize(n, fill);
 }
 
-Col value(std::string name, std::string unit, std::function<double(const PoseResult&)> get,
-          std::function<void(PoseResult&, double)> set) {
+Col value(std::string name, std::string unit, std::function<double(const PoseRecord&)> get,
+          std::function<void(PoseRecord&, double)> set) {
   Col c;
   c.name = std::move(name);
   c.unit = std::move(unit);
@@ -49,7 +49,7 @@ Col value(std::string name, std::string unit, std::function<double(const PoseRes
 }
 
 Col derived(std::string name, std::string unit, ColumnKind kind,
-            std::function<double(const PoseResult&)> get) {
+            std::function<double(const PoseRecord&)> get) {
   Col c;
   c.name = std::move(name);
   c.unit = std::move(unit);
@@ -64,55 +64,55 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
   const std::string p = std::string(compare::name(m)) + "_" + compare::name(v) + "_";
   const int mi = static_cast<int>(m), vi = static_cast<int>(v);
   const int n = compare::pose_dofs(v);
-  const auto R = [mi, vi](PoseResult& r) -> VariantResult& { return r.r[mi][vi]; };
-  const auto C = [mi, vi](const PoseResult& r) -> const VariantResult& { return r.r[mi][vi]; };
-  const auto ok = [C](const PoseResult& r, double x) { return C(r).computed ? x : kNaN; };
+  const auto R = [mi, vi](PoseRecord& r) -> VariantResult& { return r.r[mi][vi]; };
+  const auto C = [mi, vi](const PoseRecord& r) -> const VariantResult& { return r.r[mi][vi]; };
+  const auto ok = [C](const PoseRecord& r, double x) { return C(r).computed ? x : kNaN; };
   const char* dnames[3] = {"dx_m", "dy_m", "dtheta_rad"};
   const char* dunits[3] = {"m", "m", "rad"};
   for (int k = 0; k < n; ++k)
     c.push_back(value(
-        p + dnames[k], dunits[k], [=](const PoseResult& r) { return ok(r, C(r).deflection(k)); },
-        [=](PoseResult& r, double x) { R(r).deflection(k) = x; }));
+        p + dnames[k], dunits[k], [=](const PoseRecord& r) { return ok(r, C(r).deflection(k)); },
+        [=](PoseRecord& r, double x) { R(r).deflection(k) = x; }));
   for (const auto& e : kEntries) {
     if (e.j >= n) continue;
     const int i = e.i, j = e.j;
     c.push_back(value(
-        p + e.name, e.unit, [=](const PoseResult& r) { return ok(r, C(r).compliance(i, j)); },
-        [=](PoseResult& r, double x) { R(r).compliance(i, j) = R(r).compliance(j, i) = x; }));
+        p + e.name, e.unit, [=](const PoseRecord& r) { return ok(r, C(r).compliance(i, j)); },
+        [=](PoseRecord& r, double x) { R(r).compliance(i, j) = R(r).compliance(j, i) = x; }));
   }
   const int nf = m == ModelKind::Lumped ? n : fe_modes;
   for (int i = 0; i < nf; ++i)
     c.push_back(value(
         p + "f" + std::to_string(i + 1) + "_hz", "Hz",
-        [=](const PoseResult& r) {
+        [=](const PoseRecord& r) {
           const auto& f = C(r).frequencies_hz;
           return ok(r, i < static_cast<int>(f.size()) ? f[i] : kNaN);
         },
-        [=](PoseResult& r, double x) {
+        [=](PoseRecord& r, double x) {
           grow(R(r).frequencies_hz, static_cast<std::size_t>(i) + 1, kNaN);
           R(r).frequencies_hz[i] = x;
         }));
   if (m == ModelKind::Lumped && v == Variant::Passive)
     c.push_back(value(
-        p + "k7_Nm_per_rad", "N m/rad", [=](const PoseResult& r) { return ok(r, C(r).k7); },
-        [=](PoseResult& r, double x) { R(r).k7 = x; }));
+        p + "k7_Nm_per_rad", "N m/rad", [=](const PoseRecord& r) { return ok(r, C(r).k7); },
+        [=](PoseRecord& r, double x) { R(r).k7 = x; }));
   if (m != ModelKind::Fe) return;
   for (int i = 0; i < n; ++i) {
-    const auto has = [=](const PoseResult& r) {
+    const auto has = [=](const PoseRecord& r) {
       const auto& mt = C(r).matched_to_lumped;
       return i < static_cast<int>(mt.size()) && mt[i] >= 0;
     };
     c.push_back(value(
         p + "match" + std::to_string(i + 1), "1",
-        [=](const PoseResult& r) { return ok(r, has(r) ? C(r).matched_to_lumped[i] + 1 : kNaN); },
-        [=](PoseResult& r, double x) {
+        [=](const PoseRecord& r) { return ok(r, has(r) ? C(r).matched_to_lumped[i] + 1 : kNaN); },
+        [=](PoseRecord& r, double x) {
           grow(R(r).matched_to_lumped, static_cast<std::size_t>(n), -1);
           R(r).matched_to_lumped[i] = std::isnan(x) ? -1 : static_cast<int>(x) - 1;
         }));
     c.push_back(value(
         p + "mac" + std::to_string(i + 1), "1",
-        [=](const PoseResult& r) { return ok(r, has(r) ? C(r).mac[i] : kNaN); },
-        [=](PoseResult& r, double x) {
+        [=](const PoseRecord& r) { return ok(r, has(r) ? C(r).mac[i] : kNaN); },
+        [=](PoseRecord& r, double x) {
           grow(R(r).mac, static_cast<std::size_t>(n), 0.0);
           R(r).mac[i] = std::isnan(x) ? 0.0 : x;
         }));
@@ -120,43 +120,43 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
   for (int i = 0; i < fe_modes; ++i)
     c.push_back(value(
         p + "share" + std::to_string(i + 1), "1",
-        [=](const PoseResult& r) {
+        [=](const PoseRecord& r) {
           const auto& s = C(r).platform_share;
           return ok(r, i < static_cast<int>(s.size()) ? s[i] : kNaN);
         },
-        [=](PoseResult& r, double x) {
+        [=](PoseRecord& r, double x) {
           grow(R(r).platform_share, static_cast<std::size_t>(i) + 1, kNaN);
           R(r).platform_share[i] = x;
         }));
   c.push_back(value(
-      p + "dofs", "1", [=](const PoseResult& r) { return ok(r, C(r).dofs); },
-      [=](PoseResult& r, double x) { R(r).dofs = std::isnan(x) ? 0 : static_cast<int>(x); }));
+      p + "dofs", "1", [=](const PoseRecord& r) { return ok(r, C(r).dofs); },
+      [=](PoseRecord& r, double x) { R(r).dofs = std::isnan(x) ? 0 : static_cast<int>(x); }));
   c.push_back(value(
-      p + "elements", "1", [=](const PoseResult& r) { return ok(r, C(r).elements); },
-      [=](PoseResult& r, double x) { R(r).elements = std::isnan(x) ? 0 : static_cast<int>(x); }));
+      p + "elements", "1", [=](const PoseRecord& r) { return ok(r, C(r).elements); },
+      [=](PoseRecord& r, double x) { R(r).elements = std::isnan(x) ? 0 : static_cast<int>(x); }));
 }
 
 void error_columns(std::vector<Col>& c, Variant v, double L) {
   const std::string p = std::string("err_") + compare::name(v) + "_";
   const int n = compare::pose_dofs(v);
-  const auto d = [v, L](const PoseResult& r) { return compare::deflection_errors(r, v, L); };
+  const auto d = [v, L](const PoseRecord& r) { return compare::deflection_errors(r, v, L); };
   c.push_back(
-      derived(p + "dx_rel", "1", ColumnKind::Error, [=](const PoseResult& r) { return d(r).dx; }));
+      derived(p + "dx_rel", "1", ColumnKind::Error, [=](const PoseRecord& r) { return d(r).dx; }));
   c.push_back(
-      derived(p + "dy_rel", "1", ColumnKind::Error, [=](const PoseResult& r) { return d(r).dy; }));
+      derived(p + "dy_rel", "1", ColumnKind::Error, [=](const PoseRecord& r) { return d(r).dy; }));
   if (v == Variant::Passive)
     c.push_back(derived(p + "dtheta_rel", "1", ColumnKind::Error,
-                        [=](const PoseResult& r) { return d(r).dtheta; }));
+                        [=](const PoseRecord& r) { return d(r).dtheta; }));
   c.push_back(derived(p + "deflection_rel", "1", ColumnKind::Error,
-                      [=](const PoseResult& r) { return d(r).norm; }));
+                      [=](const PoseRecord& r) { return d(r).norm; }));
   for (int i = 0; i < n; ++i)
     c.push_back(derived(p + "f" + std::to_string(i + 1) + "_rel", "1", ColumnKind::Error,
-                        [=](const PoseResult& r) { return compare::frequency_error(r, v, i); }));
+                        [=](const PoseRecord& r) { return compare::frequency_error(r, v, i); }));
   c.push_back(derived(p + "f1_lowest_rel", "1", ColumnKind::Error,
-                      [=](const PoseResult& r) { return compare::lowest_frequency_error(r, v); }));
+                      [=](const PoseRecord& r) { return compare::lowest_frequency_error(r, v); }));
 }
 
-std::string note_of(const compare::Selection& s, const PoseResult& p) {
+std::string note_of(const compare::Selection& s, const PoseRecord& p) {
   std::string note;
   for (auto m : kModels)
     for (auto v : kVariants) {
@@ -171,7 +171,7 @@ std::string note_of(const compare::Selection& s, const PoseResult& p) {
 }
 
 // The inverse of note_of, up to its character replacements (which a rewrite repeats).
-void read_note(PoseResult& p, const std::string& note) {
+void read_note(PoseRecord& p, const std::string& note) {
   struct Prefix {
     std::string text;
     ModelKind m;
@@ -232,19 +232,19 @@ void check_cells(const std::string& file, std::size_t line, std::size_t got, std
 MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : selection_(s) {
   auto& c = columns_;
   c.push_back(value(
-      "x_mm", "mm", [](const PoseResult& r) { return r.x_mm; },
-      [](PoseResult& r, double x) { r.x_mm = x; }));
+      "x_mm", "mm", [](const PoseRecord& r) { return r.x_mm; },
+      [](PoseRecord& r, double x) { r.x_mm = x; }));
   c.push_back(value(
-      "y_mm", "mm", [](const PoseResult& r) { return r.y_mm; },
-      [](PoseResult& r, double x) { r.y_mm = x; }));
-  c.push_back(derived("reachable", "1", ColumnKind::Derived, [](const PoseResult& r) {
+      "y_mm", "mm", [](const PoseRecord& r) { return r.y_mm; },
+      [](PoseRecord& r, double x) { r.y_mm = x; }));
+  c.push_back(derived("reachable", "1", ColumnKind::Derived, [](const PoseRecord& r) {
     return r.reason == mechanism::Reason::Reachable ? 1.0 : 0.0;
   }));
   Col reason;
   reason.name = "reason";
   reason.kind = ColumnKind::Text;
-  reason.text = [](const PoseResult& r) { return std::string(mechanism::to_key(r.reason)); };
-  reason.set_text = [](PoseResult& r, const std::string& t) {
+  reason.text = [](const PoseRecord& r) { return std::string(mechanism::to_key(r.reason)); };
+  reason.set_text = [](PoseRecord& r, const std::string& t) {
     for (int k = 0; k < mechanism::kReasonCount; ++k)
       if (mechanism::to_key(static_cast<mechanism::Reason>(k)) == t) {
         r.reason = static_cast<mechanism::Reason>(k);
@@ -262,7 +262,7 @@ MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : select
   Col note;
   note.name = "note";
   note.kind = ColumnKind::Text;
-  note.text = [s](const PoseResult& r) { return note_of(s, r); };
+  note.text = [s](const PoseRecord& r) { return note_of(s, r); };
   note.set_text = read_note;
   c.push_back(note);
 }
@@ -275,7 +275,7 @@ std::vector<std::string> MapTable::names() const {
 
 std::string MapTable::header() const { return csv_header(names()); }
 
-std::string MapTable::row(const PoseResult& p) const {
+std::string MapTable::row(const PoseRecord& p) const {
   std::string row;
   for (std::size_t k = 0; k < columns_.size(); ++k) {
     if (k) row += ',';
@@ -284,10 +284,10 @@ std::string MapTable::row(const PoseResult& p) const {
   return row;
 }
 
-PoseResult MapTable::read(const std::vector<std::string>& cells, const std::string& file,
+PoseRecord MapTable::read(const std::vector<std::string>& cells, const std::string& file,
                           std::size_t line) const {
   check_cells(file, line, cells.size(), columns_.size());
-  PoseResult r;
+  PoseRecord r;
   try {
     read_cells(columns_, cells, 0, r, file, line);
   } catch (const ReadError& e) {

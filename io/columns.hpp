@@ -42,18 +42,18 @@ class MapTable {
  public:
   MapTable(const compare::Selection& selection, int fe_modes, double error_length);
 
-  const std::vector<Column<compare::PoseResult>>& columns() const { return columns_; }
+  const std::vector<Column<compare::PoseRecord>>& columns() const { return columns_; }
   std::vector<std::string> names() const;
   std::string header() const;
-  std::string row(const compare::PoseResult& p) const;
+  std::string row(const compare::PoseRecord& p) const;
   // The record of a row of `file` at `line`: values set, derived columns checked against the
   // file's cells. Throws ReadError.
-  compare::PoseResult read(const std::vector<std::string>& cells, const std::string& file,
+  compare::PoseRecord read(const std::vector<std::string>& cells, const std::string& file,
                            std::size_t line) const;
 
  private:
   compare::Selection selection_;
-  std::vector<Column<compare::PoseResult>> columns_;
+  std::vector<Column<compare::PoseRecord>> columns_;
 };
 
 class TimingTable {

@@ -67,7 +67,7 @@ MapFolder read_map_folder(const std::string& dir_name) {
   map.settings = settings(config);
 
   const std::size_t nx = map.grid.x_mm.size(), ny = map.grid.y_mm.size();
-  map.poses.assign(map.grid.size(), compare::PoseResult{});
+  map.poses.assign(map.grid.size(), compare::PoseRecord{});
   map.timing.assign(map.grid.size(), compare::PoseTiming{});
   map.line_done.assign(ny, 0);
   const MapTable table(map.selection, map.settings.fe.modes, map.error_length());
@@ -101,7 +101,7 @@ MapFolder read_map_folder(const std::string& dir_name) {
                       m.rows[r][1] + " appears twice: the file was damaged");
     for (std::size_t ix = 0; ix < nx; ++ix) {
       const std::size_t row = r + ix, k = iy * nx + ix;
-      compare::PoseResult p = table.read(m.rows[row], mp, m.lines[row]);
+      compare::PoseRecord p = table.read(m.rows[row], mp, m.lines[row]);
       compare::PoseTiming pt = ttable.read(t.rows[row], tp, t.lines[row]);
       if (p.x_mm != map.grid.x_mm[ix] || p.y_mm != y || t.number(row, 0) != p.x_mm ||
           t.number(row, 1) != p.y_mm)

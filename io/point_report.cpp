@@ -69,12 +69,7 @@ void append(std::string& s, const char* fmt, auto... args) {
 
 }  // namespace
 
-PoseResult evaluate_point(const Settings& settings, double x_m, double y_m) {
-  Evaluator ev(settings, Selection{});
-  return ev.evaluate(x_m * 1e3, y_m * 1e3);
-}
-
-nlohmann::ordered_json point_json(const Settings&, const PoseResult& p) {
+nlohmann::ordered_json point_json(const Settings&, const PoseRecord& p) {
   nlohmann::ordered_json j;
   j["pose"] = {{"x_m", p.x_mm * 1e-3}, {"y_m", p.y_mm * 1e-3}, {"theta_rad", 0.0}};
   j["reachable"] = p.reason == mechanism::Reason::Reachable;
@@ -94,21 +89,13 @@ nlohmann::ordered_json point_json(const Settings&, const PoseResult& p) {
   return j;
 }
 
-nlohmann::ordered_json point_json(const Settings& settings, double x_m, double y_m) {
-  return point_json(settings, evaluate_point(settings, x_m, y_m));
-}
-
-std::string point_text(const Settings& settings, const PoseResult& p) {
+std::string point_text(const Settings& settings, const PoseRecord& p) {
   std::string s;
   if (p.reason != mechanism::Reason::Reachable) {
     append(s, "The pose x_B = %.3f mm, y_B = %.3f mm is outside the workspace: %s.\n", p.x_mm,
            p.y_mm, std::string(mechanism::to_string(p.reason)).c_str());
     return s;
   }
-  const mechanism::Model model(settings.mech);
-  mechanism::Data d;
-  mechanism::workspace_check(model, d, {p.x_mm * 1e-3, p.y_mm * 1e-3, 0});
-
   append(s, "Pose\n  x_B     %10.3f mm\n  y_B     %10.3f mm\n  theta_B %10.3f deg\n", p.x_mm,
          p.y_mm, 0.0);
   append(s, "Joints\n");
@@ -119,7 +106,7 @@ std::string point_text(const Settings& settings, const PoseResult& p) {
   const auto point = [&](const char* n, const mechanism::Vec2& v) {
     append(s, "  %-7s (%9.3f, %9.3f) mm\n", n, v.x() * 1e3, v.y() * 1e3);
   };
-  const auto& jt = d.joints;
+  const auto& jt = p.joints.points;
   point("A1", jt.A1);
   point("A2", jt.A2);
   point("B1", jt.B1);

@@ -9,17 +9,13 @@
 
 namespace stiffmap::io {
 
-// Evaluates the pose B = (x, y) m, theta_B = 0, with every model the evaluator computes.
-compare::PoseResult evaluate_point(const compare::Settings& settings, double x_m, double y_m);
-
 // {"pose", "reachable", "joints", "lumped": {"passive", "no_passive"}} when reachable;
 // {"pose", "reachable": false, "reason": "<sentence>"} otherwise. Models or variants not
 // computed are left out.
 nlohmann::ordered_json point_json(const compare::Settings& settings,
-                                  const compare::PoseResult& result);
-nlohmann::ordered_json point_json(const compare::Settings& settings, double x_m, double y_m);
+                                  const compare::PoseRecord& result);
 
 // The same as a readable table; unreachable poses give one sentence with the reason.
-std::string point_text(const compare::Settings& settings, const compare::PoseResult& result);
+std::string point_text(const compare::Settings& settings, const compare::PoseRecord& result);
 
 }  // namespace stiffmap::io

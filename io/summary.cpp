@@ -76,7 +76,7 @@ nlohmann::json selection_json(const compare::Selection& s) {
 
 nlohmann::json map_statistics(const compare::MapResult& map) {
   const std::size_t nx = map.grid.x_mm.size();
-  std::vector<const compare::PoseResult*> poses;
+  std::vector<const compare::PoseRecord*> poses;
   std::vector<const compare::PoseTiming*> timing;
   for (std::size_t iy = 0; iy < map.line_done.size(); ++iy)
     if (map.line_done[iy])

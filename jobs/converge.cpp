@@ -57,7 +57,7 @@ std::vector<std::string> columns() {
 }
 
 struct Measured {
-  PoseResult pose;
+  PoseRecord pose;
   // Medians over the repeats, s: [variant] total and stages.
   double fe_seconds[2] = {kNaN, kNaN};
   double stage_seconds[2][5] = {{kNaN, kNaN, kNaN, kNaN, kNaN}, {kNaN, kNaN, kNaN, kNaN, kNaN}};
@@ -70,7 +70,7 @@ Measured measure(Evaluator& ev, double x, double y, const ConvergeOptions& o) {
   std::vector<double> total[2], stage[2][5];
   const auto t0 = Clock::now();
   do {
-    PoseResult p = ev.evaluate(x, y, false);
+    PoseRecord p = ev.record(x, y, false);
     if (p.reason != mechanism::Reason::Reachable) {
       m.pose = std::move(p);
       return m;
@@ -100,7 +100,7 @@ void cell(std::string& row, double v) {
 }
 
 std::string row(const Measured& m, const Measured& ref, int elements, double L) {
-  const PoseResult& p = m.pose;
+  const PoseRecord& p = m.pose;
   const bool reachable = p.reason == mechanism::Reason::Reachable;
   std::string r = format_double(p.x_mm) + "," + format_double(p.y_mm) +
                   (reachable ? ",1," : ",0,") + std::to_string(elements);

@@ -19,7 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using compare::MapResult;
-using compare::PoseResult;
+using compare::PoseRecord;
 
 // The poses of an earlier run in `dir`, read back through the column tables, with their lines
 // marked done. Throws std::invalid_argument (another run's folder) or io::ReadError.
@@ -61,7 +61,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   map.settings = settings;
   map.selection = o.selection;
   map.grid = o.grid;
-  map.poses.assign(o.grid.size(), PoseResult{});
+  map.poses.assign(o.grid.size(), PoseRecord{});
   map.timing.assign(o.grid.size(), compare::PoseTiming{});
   map.line_done.assign(ny, 0);
   const io::MapTable table(o.selection, settings.fe.modes, map.error_length());
@@ -84,7 +84,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
           const std::size_t k = iy * nx + ix;
           // Warm starts follow the grid line from its first pose, whatever the thread: the
           // results do not depend on the thread count or on where a run was interrupted.
-          map.poses[k] = w.evaluator.evaluate(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
+          map.poses[k] = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
           map.timing[k] = compare::timing_of(map.poses[k]);
           previous_reachable = map.poses[k].reason == mechanism::Reason::Reachable;
           if (k == map.centre() && o.selection.fe && o.selection.passive)

@@ -97,7 +97,6 @@ InterruptGuard::~InterruptGuard() {
 }
 
 bool InterruptGuard::requested() { return g_signal != 0; }
-int InterruptGuard::signal_number() { return g_signal; }
 void InterruptGuard::reset() { g_signal = 0; }
 
 }  // namespace stiffmap::jobs

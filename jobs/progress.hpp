@@ -37,7 +37,6 @@ class InterruptGuard {
   InterruptGuard(const InterruptGuard&) = delete;
   InterruptGuard& operator=(const InterruptGuard&) = delete;
   static bool requested();
-  static int signal_number();
   static void reset();
 };
 

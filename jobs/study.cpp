@@ -178,10 +178,10 @@ nlohmann::json study_metrics(const MapResult& map, const nlohmann::json& timing_
   const int fe_modes = map.settings.fe.modes;
   for (const Variant v : {Variant::Passive, Variant::NoPassive}) {
     const std::string p = compare::name(v);
-    const std::function<double(const PoseResult&)> errors[3] = {
-        [v](const PoseResult& r) { return frequency_error(r, v, 0); },
-        [v](const PoseResult& r) { return frequency_error(r, v, 1); },
-        [v, L](const PoseResult& r) { return deflection_errors(r, v, L).norm; }};
+    const std::function<double(const PoseRecord&)> errors[3] = {
+        [v](const PoseRecord& r) { return frequency_error(r, v, 0); },
+        [v](const PoseRecord& r) { return frequency_error(r, v, 1); },
+        [v, L](const PoseRecord& r) { return deflection_errors(r, v, L).norm; }};
     const char* quantities[3] = {"f1", "f2", "deflection"};
     for (int q = 0; q < 3; ++q) {
       Accumulator a;

@@ -23,9 +23,9 @@ using output::HeatMapPanel;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using compare::ModelKind;
-using compare::PoseResult;
+using compare::PoseRecord;
 using compare::Variant;
-using Getter = std::function<double(const PoseResult&)>;
+using Getter = std::function<double(const PoseRecord&)>;
 
 struct MapData {
   const compare::MapResult& map;
@@ -54,7 +54,7 @@ bool has(const MapData& d, const Getter& get) {
 
 // A result value of a model and variant, NaN where it was not computed.
 Getter result(ModelKind m, Variant v, std::function<double(const compare::VariantResult&)> f) {
-  return [m, v, f](const PoseResult& p) {
+  return [m, v, f](const PoseRecord& p) {
     const auto& r = p.at(m, v);
     return r.computed ? f(r) : kNaN;
   };
@@ -307,20 +307,18 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
   const std::size_t centre = d.map.centre();
   const double xc = d.map.grid.x(centre), yc = d.map.grid.y(centre);
   // The map keeps the centre pose's FE shape; a folder read back cannot, so solve it again.
-  PoseResult p = d.map.poses[centre];
+  PoseRecord p = d.map.poses[centre];
   std::optional<compare::Evaluator::FeShape> shape = d.map.centre_shape;
   if (!shape || !p.at(ModelKind::Lumped, Variant::Passive).computed) {
     compare::Evaluator ev(d.settings, compare::Selection{});
-    p = ev.evaluate(xc, yc);
+    p = ev.record(xc, yc);
     shape = ev.fe_shape(Variant::Passive);
   }
   const auto& fe = p.at(ModelKind::Fe, Variant::Passive);
   const auto& lu = p.at(ModelKind::Lumped, Variant::Passive);
   if (!fe.computed || !lu.computed || shape->nodes.empty()) return;
   const mechanism::Model model(d.settings.mech);
-  mechanism::Data md;
-  mechanism::workspace_check(model, md, {xc * 1e-3, yc * 1e-3, 0});
-  const auto base = drawing(md.joints);
+  const auto base = drawing(p.joints.points);
 
   std::vector<output::Polyline> mesh;
   for (const auto& [a, b] : shape->elements)
@@ -413,13 +411,13 @@ std::vector<std::string> write_map_figures(const std::string& dir, const compare
   const fs::path p(dir);
   const double L = map.error_length();
   const auto defl = [L](Variant v, int c) -> Getter {
-    return [v, c, L](const PoseResult& r) {
+    return [v, c, L](const PoseRecord& r) {
       const auto e = compare::deflection_errors(r, v, L);
       return c == 0 ? e.dx : e.dy;
     };
   };
   const auto freq = [](Variant v, bool lowest) -> Getter {
-    return [v, lowest](const PoseResult& r) {
+    return [v, lowest](const PoseRecord& r) {
       return lowest ? compare::lowest_frequency_error(r, v) : compare::frequency_error(r, v, 0);
     };
   };

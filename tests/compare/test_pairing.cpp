@@ -157,8 +157,8 @@ TEST(Pairing, EvaluatorPairsLikeTheModelsDo) {
     return true;
   };
   for (const auto& [x, y] : {std::pair{0.0, 550.0}, {-200.0, 500.0}, {150.0, 620.0}}) {
-    const PoseResult a = both.evaluate(x, y);
-    const PoseResult b = fe.evaluate(x, y);
+    const PoseRecord a = both.record(x, y);
+    const PoseRecord b = fe.record(x, y);
     mesh::test::Case data;  // cold, like the Evaluator without warm start
     ASSERT_EQ(mesh::test::evaluate(model, data, {x * 1e-3, y * 1e-3, 0}),
               mechanism::Reason::Reachable);

@@ -45,9 +45,9 @@ TEST(Columns, RowsReadBackToTheSameText) {
   for (const auto& s : selections()) {
     Evaluator ev(st, s);
     const MapTable t(s, st.fe.modes, st.mech.link[5].length);
-    std::vector<PoseResult> poses = {ev.evaluate(0, 550), ev.evaluate(-200, 470, true),
-                                     ev.evaluate(0, 100)};
-    PoseResult failed = poses[0];
+    std::vector<PoseRecord> poses = {ev.record(0, 550), ev.record(-200, 470, true),
+                                     ev.record(0, 100)};
+    PoseRecord failed = poses[0];
     for (auto& r : failed.r[1]) {
       r.computed = false;
       r.error = "K_r singular, at node 3 (u_y)";  // a comma, as a solver message may hold
@@ -56,7 +56,7 @@ TEST(Columns, RowsReadBackToTheSameText) {
     for (const auto& p : poses) {
       const std::string row = t.row(p);
       const auto csv = parse_csv(t.header() + "\n" + row + "\n");
-      const PoseResult back = t.read(csv.rows.at(0), "map.csv", 2);
+      const PoseRecord back = t.read(csv.rows.at(0), "map.csv", 2);
       EXPECT_EQ(t.row(back), row);
     }
   }
@@ -67,7 +67,7 @@ TEST(Columns, ADamagedRowIsRefusedWithFileLineAndColumn) {
   const Selection s;
   Evaluator ev(st, s);
   const MapTable t(s, st.fe.modes, st.mech.link[5].length);
-  const std::string row = t.row(ev.evaluate(0, 550));
+  const std::string row = t.row(ev.record(0, 550));
   auto cells = parse_csv(t.header() + "\n" + row + "\n").rows.at(0);
   const auto names = t.names();
   const auto at = [&](const std::string& n) {

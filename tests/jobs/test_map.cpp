@@ -84,7 +84,7 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
       EXPECT_TRUE(std::isnan(r.map.number(k, dy))) << "unreachable rows carry empty values";
       continue;
     }
-    const PoseResult p = ev.evaluate(x, y);
+    const PoseRecord p = ev.record(x, y);
     const auto expected = parse_csv(table.header() + "\n" + table.row(p));
     for (std::size_t c = 0; c < expected.columns.size(); ++c) {
       const double a = r.map.number(k, static_cast<int>(c)),

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 
+#include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
 #include "io/csv.hpp"
 #include "io/files.hpp"
@@ -354,7 +355,7 @@ TEST(Study, LocalModeMetricsFollowTheirDefinitions) {
   MapResult map;
   map.settings = settings(Config::defaults());
   for (std::size_t k = 0; k < 5; ++k) {
-    PoseResult p;
+    PoseRecord p;
     p.x_mm = static_cast<double>(k);
     if (k == 4) {
       p.reason = mechanism::Reason::RightLimbOpen;
