@@ -210,7 +210,7 @@ void read_cells(const std::vector<Column<Record>>& cols, const std::vector<std::
     const std::string& cell = cells[first + k];
     if (c.kind == ColumnKind::Text) {
       c.set_text(r, cell);
-    } else if (c.kind == ColumnKind::Value) {
+    } else if (c.set) {
       const double v = parse_double(cell);
       if (std::isnan(v) && !cell.empty())
         throw ReadError(file + " line " + std::to_string(line) + ", column " + c.name + ": \"" +
@@ -321,6 +321,7 @@ TimingTable::TimingTable(const compare::Selection& s) {
     TCol c;
     c.name = std::move(name);
     c.unit = "µs";
+    c.kind = ColumnKind::Timing;
     c.get = [ref](const PoseTiming& p) { return ref(const_cast<PoseTiming&>(p)); };
     c.set = [ref](PoseTiming& p, double x) { ref(p) = x; };
     columns_.push_back(std::move(c));

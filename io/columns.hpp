@@ -22,6 +22,8 @@ enum class ColumnKind {
   Value,    // stored in the record: written and read back
   Derived,  // computed from the values: written, recomputed and checked on read
   Error,    // a Derived lumped-vs-FE error, which summary.json summarizes
+  Timing,   // a Value that summary.json reports the median of
+  Size,     // a Value that summary.json reports the range of
   Text,     // reason, note
 };
 

@@ -15,6 +15,7 @@
 #include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
 #include "compare/stats.hpp"
+#include "io/columns.hpp"
 #include "io/csv.hpp"
 #include "io/files.hpp"
 #include "io/summary.hpp"
@@ -33,28 +34,6 @@ const char* const kStages[] = {"mesh", "assemble", "factor", "static", "eigen"};
 
 // Errors below this are round-off of the solves, not discretisation: orders are not read there.
 constexpr double kRoundOffFloor = 1e-10;
-
-std::vector<std::string> columns() {
-  std::vector<std::string> c = {"x_mm", "y_mm", "reachable", "elements_per_link"};
-  for (auto v : kVariants) {
-    const std::string fe = std::string("fe_") + name(v) + "_";
-    const std::string lu = std::string("lumped_") + name(v) + "_";
-    const int nl = pose_dofs(v);
-    c.push_back(fe + "dofs");
-    for (int i = 1; i <= nl; ++i) c.push_back(fe + "f" + std::to_string(i) + "_hz");
-    c.push_back(fe + "lowest_hz");
-    for (int i = 1; i <= nl; ++i) c.push_back(fe + "f" + std::to_string(i) + "_rel");
-    c.push_back(fe + "compliance_rel");
-    for (int i = 1; i <= nl; ++i) c.push_back(lu + "f" + std::to_string(i) + "_hz");
-    for (int i = 1; i <= nl; ++i) c.push_back(lu + "f" + std::to_string(i) + "_rel");
-    c.push_back(lu + "compliance_rel");
-    c.push_back(fe + "us");
-    for (const char* s : kStages) c.push_back(fe + s + "_us");
-    c.push_back(fe + "repeats");
-    c.push_back(lu + "us");
-  }
-  return c;
-}
 
 struct Measured {
   PoseRecord pose;
@@ -94,38 +73,101 @@ Measured measure(Evaluator& ev, double x, double y, const ConvergeOptions& o) {
   return m;
 }
 
-void cell(std::string& row, double v) {
-  row += ',';
-  row += format_double(v);
-}
+// One line of convergence.csv, computed once: the CSV row and the summary are both read off it.
+struct ConvergeVariant {
+  double dofs, f_hz[3], lowest_hz, f_rel[3], compliance_rel;
+  double lumped_hz[3], lumped_rel[3], lumped_compliance_rel;
+  double fe_us, stage_us[5], repeats, lumped_us;
+};
+struct ConvergeRow {
+  double x_mm, y_mm, reachable, elements;
+  ConvergeVariant v[2];
+};
+using Col = io::Column<ConvergeRow>;
 
-std::string row(const Measured& m, const Measured& ref, int elements, double L) {
+ConvergeRow make_row(const Measured& m, const Measured& ref, int elements, double L) {
   const PoseRecord& p = m.pose;
   const bool reachable = p.reason == mechanism::Reason::Reachable;
-  std::string r = format_double(p.x_mm) + "," + format_double(p.y_mm) +
-                  (reachable ? ",1," : ",0,") + std::to_string(elements);
+  ConvergeRow r{p.x_mm, p.y_mm, reachable ? 1.0 : 0.0, static_cast<double>(elements), {}};
   for (int vi = 0; vi < 2; ++vi) {
     const Variant v = kVariants[vi];
     const auto& fe = p.at(ModelKind::Fe, v);
     const auto& fe_ref = ref.pose.at(ModelKind::Fe, v);
     const auto& lu = p.at(ModelKind::Lumped, v);
+    ConvergeVariant& c = r.v[vi];
+    for (int i = 0; i < 3; ++i) c.f_hz[i] = c.f_rel[i] = c.lumped_hz[i] = c.lumped_rel[i] = kNaN;
     const int nl = pose_dofs(v);
-    cell(r, fe.computed ? fe.dofs : kNaN);
-    for (int i = 0; i < nl; ++i) cell(r, paired_frequency(fe, i));
-    cell(r, fe.computed && !fe.frequencies_hz.empty() ? fe.frequencies_hz[0] : kNaN);
+    c.dofs = fe.computed ? fe.dofs : kNaN;
+    for (int i = 0; i < nl; ++i) c.f_hz[i] = paired_frequency(fe, i);
+    c.lowest_hz = fe.computed && !fe.frequencies_hz.empty() ? fe.frequencies_hz[0] : kNaN;
     for (int i = 0; i < nl; ++i)
-      cell(r, relative(paired_frequency(fe, i), paired_frequency(fe_ref, i)));
-    cell(r, compliance_difference(fe, fe_ref, v, L));
-    for (int i = 0; i < nl; ++i) cell(r, lu.computed ? lu.frequencies_hz[i] : kNaN);
+      c.f_rel[i] = relative(paired_frequency(fe, i), paired_frequency(fe_ref, i));
+    c.compliance_rel = compliance_difference(fe, fe_ref, v, L);
+    for (int i = 0; i < nl; ++i) c.lumped_hz[i] = lu.computed ? lu.frequencies_hz[i] : kNaN;
     for (int i = 0; i < nl; ++i)
-      cell(r, lu.computed ? relative(lu.frequencies_hz[i], paired_frequency(fe, i)) : kNaN);
-    cell(r, compliance_difference(lu, fe, v, L));
-    cell(r, m.fe_seconds[vi] * 1e6);
-    for (int k = 0; k < 5; ++k) cell(r, m.stage_seconds[vi][k] * 1e6);
-    cell(r, reachable ? m.repeats : kNaN);
-    cell(r, lu.computed ? lu.seconds * 1e6 : kNaN);
+      c.lumped_rel[i] =
+          lu.computed ? relative(lu.frequencies_hz[i], paired_frequency(fe, i)) : kNaN;
+    c.lumped_compliance_rel = compliance_difference(lu, fe, v, L);
+    c.fe_us = m.fe_seconds[vi] * 1e6;
+    for (int k = 0; k < 5; ++k) c.stage_us[k] = m.stage_seconds[vi][k] * 1e6;
+    c.repeats = reachable ? m.repeats : kNaN;
+    c.lumped_us = lu.computed ? lu.seconds * 1e6 : kNaN;
   }
   return r;
+}
+
+// The columns of convergence.csv, in file order.
+std::vector<Col> convergence_columns() {
+  std::vector<Col> c;
+  const auto add = [&](std::string name, std::string unit, io::ColumnKind kind,
+                       std::function<double(const ConvergeRow&)> get) {
+    Col col;
+    col.name = std::move(name);
+    col.unit = std::move(unit);
+    col.kind = kind;
+    col.get = std::move(get);
+    c.push_back(std::move(col));
+  };
+  using K = io::ColumnKind;
+  add("x_mm", "mm", K::Value, [](const ConvergeRow& r) { return r.x_mm; });
+  add("y_mm", "mm", K::Value, [](const ConvergeRow& r) { return r.y_mm; });
+  add("reachable", "1", K::Value, [](const ConvergeRow& r) { return r.reachable; });
+  add("elements_per_link", "1", K::Value, [](const ConvergeRow& r) { return r.elements; });
+  for (int vi = 0; vi < 2; ++vi) {
+    const Variant v = kVariants[vi];
+    const std::string fe = std::string("fe_") + name(v) + "_";
+    const std::string lu = std::string("lumped_") + name(v) + "_";
+    const int nl = pose_dofs(v);
+    const auto V = [vi](const ConvergeRow& r) -> const ConvergeVariant& { return r.v[vi]; };
+    const auto f = [](int i) {
+      std::string t = "f";
+      t += std::to_string(i + 1);
+      return t;
+    };
+    add(fe + "dofs", "1", K::Size, [=](const ConvergeRow& r) { return V(r).dofs; });
+    for (int i = 0; i < nl; ++i)
+      add(fe + f(i) + "_hz", "Hz", K::Value, [=](const ConvergeRow& r) { return V(r).f_hz[i]; });
+    add(fe + "lowest_hz", "Hz", K::Value, [=](const ConvergeRow& r) { return V(r).lowest_hz; });
+    for (int i = 0; i < nl; ++i)
+      add(fe + f(i) + "_rel", "1", K::Error, [=](const ConvergeRow& r) { return V(r).f_rel[i]; });
+    add(fe + "compliance_rel", "1", K::Error,
+        [=](const ConvergeRow& r) { return V(r).compliance_rel; });
+    for (int i = 0; i < nl; ++i)
+      add(lu + f(i) + "_hz", "Hz", K::Value,
+          [=](const ConvergeRow& r) { return V(r).lumped_hz[i]; });
+    for (int i = 0; i < nl; ++i)
+      add(lu + f(i) + "_rel", "1", K::Error,
+          [=](const ConvergeRow& r) { return V(r).lumped_rel[i]; });
+    add(lu + "compliance_rel", "1", K::Error,
+        [=](const ConvergeRow& r) { return V(r).lumped_compliance_rel; });
+    add(fe + "us", "µs", K::Timing, [=](const ConvergeRow& r) { return V(r).fe_us; });
+    for (int k = 0; k < 5; ++k)
+      add(fe + kStages[k] + "_us", "µs", K::Timing,
+          [=](const ConvergeRow& r) { return V(r).stage_us[k]; });
+    add(fe + "repeats", "1", K::Value, [=](const ConvergeRow& r) { return V(r).repeats; });
+    add(lu + "us", "µs", K::Timing, [=](const ConvergeRow& r) { return V(r).lumped_us; });
+  }
+  return c;
 }
 
 bool ends_with(const std::string& s, const std::string& tail) {
@@ -163,15 +205,12 @@ void check(const ConvergeOptions& o) {
 
 }  // namespace
 
-nlohmann::json summarize_convergence(const std::string& csv_text) {
-  const CsvTable t = parse_csv(csv_text);
-  const int ce = t.column("elements_per_link"), cx = t.column("x_mm"), cy = t.column("y_mm"),
-            creach = t.column("reachable");
-  if (ce < 0) throw std::runtime_error("convergence.csv: no elements_per_link column");
+nlohmann::json summarize_convergence(const std::vector<ConvergeRow>& rows_in) {
+  const std::vector<Col> columns = convergence_columns();
   std::vector<int> order;
   std::map<int, std::vector<std::size_t>> rows;
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    const int n = static_cast<int>(t.number(r, ce));
+  for (std::size_t r = 0; r < rows_in.size(); ++r) {
+    const int n = static_cast<int>(rows_in[r].elements);
     if (!rows.count(n)) order.push_back(n);
     rows[n].push_back(r);
   }
@@ -180,20 +219,20 @@ nlohmann::json summarize_convergence(const std::string& csv_text) {
     nlohmann::json m;
     m["elements_per_link"] = n;
     std::size_t reachable = 0;
-    for (auto r : rows[n]) reachable += t.number(r, creach) == 1;
+    for (auto r : rows[n]) reachable += rows_in[r].reachable == 1;
     m["poses"] = rows[n].size();
     m["reachable"] = reachable;
     nlohmann::json errors = nlohmann::json::object(), timing = nlohmann::json::object(),
                    size = nlohmann::json::object();
-    for (std::size_t c = 0; c < t.columns.size(); ++c) {
-      const std::string& col = t.columns[c];
+    for (const Col& c : columns) {
+      const std::string& col = c.name;
       std::vector<double> v;
       std::vector<std::size_t> at;
       for (auto r : rows[n]) {
-        const double x = t.number(r, static_cast<int>(c));
+        const double x = c.get(rows_in[r]);
         if (std::isfinite(x)) v.push_back(x), at.push_back(r);
       }
-      if (ends_with(col, "_rel")) {
+      if (c.kind == io::ColumnKind::Error) {
         nlohmann::json e = {{"count", v.size()}};
         if (!v.empty()) {
           double sum = 0, sum2 = 0, mx = -1;
@@ -204,14 +243,14 @@ nlohmann::json summarize_convergence(const std::string& csv_text) {
             if (std::abs(v[k]) > mx) mx = std::abs(v[k]), arg = k;
           }
           e["max_abs"] = mx;
-          e["max_at_mm"] = {t.number(at[arg], cx), t.number(at[arg], cy)};
+          e["max_at_mm"] = {rows_in[at[arg]].x_mm, rows_in[at[arg]].y_mm};
           e["mean"] = sum / static_cast<double>(v.size());
           e["rms"] = std::sqrt(sum2 / static_cast<double>(v.size()));
         }
         errors[col] = e;
-      } else if (ends_with(col, "_us")) {
+      } else if (c.kind == io::ColumnKind::Timing) {
         timing[col + "_median"] = json_number(median(v));
-      } else if (ends_with(col, "_dofs") && !v.empty()) {
+      } else if (c.kind == io::ColumnKind::Size && !v.empty()) {
         size[col] = {{"min", *std::min_element(v.begin(), v.end())},
                      {"max", *std::max_element(v.begin(), v.end())}};
       }
@@ -277,7 +316,7 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
   const std::size_t np = o.grid.size(), nm = o.elements.size();
   const double L = settings.mech.link[5].length;
   const int threads = threads_for(o.threads);
-  std::vector<std::string> text(np);
+  std::vector<std::vector<ConvergeRow>> rows(np);  // [pose][mesh]
   std::vector<char> done(np, 0);
 
   RunOptions ro;
@@ -304,25 +343,35 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
           m.push_back(measure(ev[j], o.grid.x(k), o.grid.y(k), o));
           step.stepped();
         }
-        std::string t;
-        for (std::size_t j = 0; j < nm; ++j) t += row(m[j], m.back(), o.elements[j], L) + "\n";
-        text[k] = std::move(t);
+        for (std::size_t j = 0; j < nm; ++j)
+          rows[k].push_back(make_row(m[j], m.back(), o.elements[j], L));
         return true;
       });
 
-  std::string csv = csv_header(columns()) + "\n";
+  const std::vector<Col> columns = convergence_columns();
+  std::vector<std::string> names;
+  for (const auto& c : columns) names.push_back(c.name);
+  std::string csv = csv_header(names) + "\n";
+  std::vector<ConvergeRow> written;
   ConvergeOutcome out;
   out.poses = np;
-  for (std::size_t k = 0; k < np; ++k)
-    if (done[k]) {
-      csv += text[k];
-      ++out.poses_done;
+  for (std::size_t k = 0; k < np; ++k) {
+    if (!done[k]) continue;
+    for (const ConvergeRow& r : rows[k]) {
+      for (std::size_t c = 0; c < columns.size(); ++c) {
+        if (c) csv += ',';
+        csv += format_double(columns[c].get(r));
+      }
+      csv += '\n';
+      written.push_back(r);
     }
+    ++out.poses_done;
+  }
   out.complete = out.poses_done == np;
   out.interrupted = stats.interrupted;
   out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
 
-  nlohmann::json s = summarize_convergence(csv);
+  nlohmann::json s = summarize_convergence(written);
   s["complete"] = out.complete;
   s["poses"] = out.poses_done;
   s["grid"] = {{"spec", o.grid_spec},

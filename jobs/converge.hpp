@@ -41,7 +41,5 @@ struct ConvergeOutcome {
 ConvergeOutcome run_converge(const io::Config& config, const compare::Settings& settings,
                              const ConvergeOptions& options);
 
-// Statistics of convergence.csv per mesh, and the observed orders, as summary.json reports them.
-nlohmann::json summarize_convergence(const std::string& csv);
 
 }  // namespace stiffmap::jobs
