@@ -387,7 +387,7 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
                  {"fe", "median over repeats of one cold solve (no warm start), at least " +
                             std::to_string(o.min_repeats) + " repeats and " +
                             format_double(o.min_seconds * 1e3) + " ms per pose and mesh"},
-                 {"lumped", "mean of back-to-back repeats totalling >= 20 µs"},
+                 {"lumped", "one steady_clock pair around the lumped evaluation of the first repeat"},
                  {"threads", threads}};
   s["run"] = {{"seconds", out.seconds}, {"poses_done", out.poses_done}, {"poses", np}};
   s["units"] = {
