@@ -107,7 +107,7 @@ Mesh& Mesh::operator=(Mesh&&) noexcept = default;
 
 // Lays the mesh out at a pose: on a topology change it builds the fem::Model, otherwise it
 // walks the same sequence and only moves the nodes (and turns the slider).
-struct Access {
+struct Layout {
   Mesh& m;
   const Model& model;
   bool build;
@@ -234,7 +234,11 @@ struct Access {
     else
       f.fix(B, fem::Dof::Rz);
   }
+};
 
+// The stages of one variant's solve at a pose: topology, (re)mesh, assemble, factorize, the
+// unit load cases, the eigen solve and the energy shares.
+struct Stages {
   // Element count of every member at this pose, into c (no allocation once sized).
   static void topology(const Model& model, const mechanism::Data& md, Variant v,
                        std::vector<int>& c) {
@@ -262,7 +266,7 @@ struct Access {
     std::vector<int>& counts = m.scratch_counts_;
     topology(model, md, v, counts);
     const bool reuse = m.system_ && counts == m.counts_;
-    Access a{m, model, !reuse};
+    Layout a{m, model, !reuse};
     a.layout(md, v, counts);
     if (!reuse) {
       m.counts_ = counts;
@@ -396,13 +400,13 @@ struct Access {
 };
 
 void build_mesh(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
-  Access::build_only(model, pose, variant, data.mesh(variant));
+  Stages::build_only(model, pose, variant, data.mesh(variant));
 }
 
 fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
   if (variant == Variant::Passive)
-    return Access::solve<3>(model, data.mesh(variant), data.result(variant), pose, variant);
-  return Access::solve<2>(model, data.mesh(variant), data.result(variant), pose, variant);
+    return Stages::solve<3>(model, data.mesh(variant), data.result(variant), pose, variant);
+  return Stages::solve<2>(model, data.mesh(variant), data.result(variant), pose, variant);
 }
 
 }  // namespace stiffmap::mesh

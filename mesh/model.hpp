@@ -47,7 +47,8 @@ inline constexpr int kPointMassRow = kMemberCount;
 int link_of(Member m);
 
 struct Data;
-struct Access;
+struct Layout;
+struct Stages;
 
 // One variant at one pose. Platform coordinates are (u_x m, u_y m, r_z rad) of B; without the
 // passive chain r_z is held, and only the top-left 2x2 blocks / first 2 rows are meaningful
@@ -122,7 +123,8 @@ class Mesh {
   void clear_warm_start() { warm_.resize(0, 0); }
 
  private:
-  friend struct Access;
+  friend struct Layout;
+  friend struct Stages;
   fem::Model fem_;
   std::unique_ptr<fem::System> system_;
   fem::StaticSolver statics_;
