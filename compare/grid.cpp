@@ -2,10 +2,20 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace stiffmap::compare {
 namespace {
+
+// Per axis: beyond this a grid is a typing mistake (a 10^6 x 10^6 map would run for weeks).
+constexpr double kMaxPoints = 1e6;
+
+std::string shown(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 
 double parse_number(const std::string& s, const std::string& what) {
   double v = 0;
@@ -24,10 +34,14 @@ std::vector<double> linspace(double a, double b, std::size_t n) {
 
 std::size_t points_for_step(double a, double b, double step, const std::string& axis) {
   const double span = (b - a) / step;
+  if (!(span <= kMaxPoints))
+    throw std::invalid_argument("--step " + shown(step) + " mm gives more than " +
+                                std::to_string(static_cast<long>(kMaxPoints)) + " points along " +
+                                axis + ": choose a larger step");
   const double n = std::round(span);
   if (std::abs(span - n) > 1e-9 * std::max(1.0, span))
-    throw std::invalid_argument("--step " + std::to_string(step) + " mm does not divide the " +
-                                axis + " range of " + std::to_string(b - a) +
+    throw std::invalid_argument("--step " + shown(step) + " mm does not divide the " + axis +
+                                " range of " + std::to_string(b - a) +
                                 " mm: choose a step that does, or use --grid NXxNY");
   return static_cast<std::size_t>(n) + 1;
 }

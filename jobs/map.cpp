@@ -53,6 +53,10 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
                    const MapOptions& o) {
   const auto t_start = Clock::now();
   const std::size_t nx = o.grid.x_mm.size(), ny = o.grid.y_mm.size();
+  if (o.figures && (nx < 2 || ny < 2))
+    throw std::invalid_argument("a grid of " + std::to_string(nx) + " x " + std::to_string(ny) +
+                                " poses has no area to draw maps on: give at least 2 points "
+                                "along x and y, or add --no-figures to map a line or a point");
   const fs::path dir(o.out_dir);
   const std::string config_toml = config.to_toml();
 

@@ -50,3 +50,9 @@ TEST(Grid, BadInputNamesTheOption) {
   EXPECT_NE(message([] { make_grid("-250:250,450:650", 5, "1x4"); }).find("--grid"),
             std::string::npos);
 }
+
+TEST(Grid, AStepGivingMillionsOfPointsIsRefused) {
+  EXPECT_THROW(make_grid("-250:250,450:650", 1e-300, ""), std::invalid_argument);
+  EXPECT_THROW(make_grid("-250:250,450:650", 1e-4, ""), std::invalid_argument);
+  EXPECT_EQ(make_grid("-250:250,450:650", 1, "").size(), 501u * 201u);
+}

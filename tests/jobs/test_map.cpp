@@ -336,3 +336,17 @@ TEST(Map, FolderReadBackHoldsTheSameRecords) {
     EXPECT_TRUE(fa == fb || (std::isnan(fa) && std::isnan(fb))) << fa << " " << fb;
   }
 }
+
+TEST(Map, ALineOfPosesNeedsNoFiguresAndOtherwiseIsRefusedBeforeWriting) {
+  const auto dir = scratch("line");
+  MapOptions o = small(dir);
+  o.grid = make_grid("0:0,450:650", 0, "1x11");
+  o.figures = true;
+  const Config config = Config::defaults();
+  EXPECT_THROW(run_map(config, settings(config), o), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(dir)) << "nothing written";
+  o.figures = false;
+  const auto r = run_map(config, settings(config), o);
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.poses_written, 11u);
+}
