@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <iostream>
 #include <stdexcept>
 
@@ -22,6 +23,8 @@ std::pair<double, double> range(const std::string& s, const std::string& option)
   const auto c = s.find(':');
   if (c == std::string::npos) throw std::invalid_argument(option + " " + s + ": expected MIN:MAX");
   const double a = number(s.substr(0, c), option), b = number(s.substr(c + 1), option);
+  if (!std::isfinite(a) || !std::isfinite(b))
+    throw std::invalid_argument(option + " " + s + ": MIN and MAX must be finite numbers");
   if (!(a < b)) throw std::invalid_argument(option + " " + s + ": MIN must be below MAX");
   return {a, b};
 }
@@ -31,8 +34,10 @@ std::pair<double, double> range(const std::string& s, const std::string& option)
 int run_render(const RenderArgs& a) {
   plots::FigureOptions o;
   try {
-    if (a.width < 200 || a.height < 150)
-      throw std::invalid_argument("--width/--height: at least 200 x 150 pixels");
+    if (a.width < 500 || a.height < 400 || a.width > 10000 || a.height > 10000)
+      throw std::invalid_argument("--width " + std::to_string(a.width) + " --height " +
+                                  std::to_string(a.height) +
+                                  ": each between 500 x 400 and 10000 x 10000 pixels");
     o.width = a.width;
     o.height = a.height;
     if (a.colormap == "cool-warm")
@@ -43,6 +48,9 @@ int run_render(const RenderArgs& a) {
       o.deflection_range_um = range(a.deflection_range, "--deflection-range");
     if (!a.frequency_range.empty())
       o.frequency_range_hz = range(a.frequency_range, "--frequency-range");
+    if (!std::isfinite(a.error_range) || a.error_range < 0 || a.error_range > 1e6)
+      throw std::invalid_argument("--error-range " + std::to_string(a.error_range) +
+                                  ": a half-width in percent between 0 (from the data) and 1e6");
     if (a.error_range > 0) o.error_range_percent = a.error_range;
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap render: error: " << e.what() << "\n";

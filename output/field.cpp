@@ -150,9 +150,13 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
     if (std::isfinite(lo)) ticks.push_back(lo);
     return ticks;
   }
+  if (!std::isfinite(hi - lo)) return ticks;  // no finite scale to put ticks on
   const double step = nice_step(lo, hi, target);
   const double eps = 1e-9 * step;
+  // A step that does not resolve lo..hi (1e308 + step == 1e308) would never end the loop.
+  const int most = 10 * std::max(1, target) + 10;
   for (double k = std::ceil((lo - eps) / step); k * step <= hi + eps; k += 1.0) {
+    if (static_cast<int>(ticks.size()) >= most) break;
     const double v = k * step;
     ticks.push_back(std::abs(v) < eps ? 0.0 : v);
   }
