@@ -169,5 +169,5 @@ TEST(Boundary, ContoursReachTheBoundaryOfALinearField) {
 TEST(Primitives, TicksEndForRangesWithoutAFiniteScale) {
   EXPECT_TRUE(so::nice_ticks(0, std::numeric_limits<double>::infinity(), 5).empty());
   EXPECT_TRUE(so::nice_ticks(-1e308, 1e308, 5).empty()) << "the span overflows to inf";
-  EXPECT_LE(so::nice_ticks(1e308, std::nextafter(1e308, 2e308), 5).size(), 60u);
+  EXPECT_LE(so::nice_ticks(1e308, std::nextafter(1e308, std::numeric_limits<double>::infinity()), 5).size(), 60u);
 }
