@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
   io::Config config = io::Config::defaults();
   compare::Settings settings;
   try {
-    if (!config_file.empty()) config.load_file(config_file);
+    if (cli.count("--config")) config.load_file(config_file);
     for (const auto& s : sets) config.set(s);
     settings = io::settings(config);
   } catch (const io::ConfigError& e) {

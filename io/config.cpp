@@ -3,8 +3,12 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -29,6 +33,9 @@ enum class Check {
   Count,        // integer >= 1
   Choice,       // one of `choices`
 };
+
+// Counts (elements, modes) above this are typing mistakes, and would overflow an int.
+constexpr std::int64_t kMaxCount = 1000000;
 
 struct KeyDef {
   std::string key;
@@ -230,7 +237,7 @@ std::string allowed(const KeyDef& d) {
     case Check::Poisson:
       return "a number strictly between -1 and 0.5";
     case Check::Count:
-      return "an integer >= 1";
+      return "an integer from 1 to 1000000";
     case Check::Choice: {
       std::string s = "one of";
       for (const auto& c : d.choices) s += " \"" + c + "\"";
@@ -248,7 +255,8 @@ std::string allowed(const KeyDef& d) {
 void check_value(const std::string& source, const KeyDef& d, const Value& v) {
   const std::string given = format_value(v);
   if (d.check == Check::Count) {
-    if (std::get<std::int64_t>(v) < 1) reject(source, d, given);
+    const std::int64_t n = std::get<std::int64_t>(v);
+    if (n < 1 || n > kMaxCount) reject(source, d, given);
     return;
   }
   if (d.check == Check::Choice) {
@@ -432,11 +440,34 @@ void Config::load_string(const std::string& text, const std::string& source) {
 }
 
 void Config::load_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError("--config " + path + ": cannot open the file (check the path)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  load_string(text.str(), path);
+  namespace fs = std::filesystem;
+  const std::string what = "--config \"" + path + "\": ";
+  if (path.empty()) throw ConfigError(what + "no file named; give the path of a TOML file");
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) throw ConfigError(what + "no such file; check the path");
+  if (ec) throw ConfigError(what + "cannot look at it: " + ec.message());
+  // A folder, a FIFO or a device would fail later or block: only regular files are read.
+  if (fs::is_directory(st)) throw ConfigError(what + "is a folder, not a TOML file");
+  if (!fs::is_regular_file(st))
+    throw ConfigError(what + "is not a regular file (a FIFO, socket or device); give a TOML file");
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw ConfigError(what + "cannot open it: " + std::strerror(errno));
+  std::string text;
+  char buf[65536];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) {
+    text.append(buf, n);
+    if (text.size() > (16u << 20)) {
+      std::fclose(f);
+      throw ConfigError(what + "is larger than 16 MiB: not a configuration file");
+    }
+  }
+  const bool failed = std::ferror(f) != 0;
+  const int err = errno;
+  std::fclose(f);
+  if (failed) throw ConfigError(what + "cannot read it: " + std::strerror(err));
+  load_string(text, path);
 }
 
 void Config::set(const std::string& key, const std::string& value) {

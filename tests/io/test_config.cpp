@@ -182,3 +182,28 @@ TEST(Config, GeometryThatCannotCloseAnywhereRejected) {
   const auto msg2 = error_of([&] { settings(d); });
   EXPECT_NE(msg2.find("links.l8.length_mm"), std::string::npos) << msg2;
 }
+
+TEST(Config, OnlyARegularReadableFileIsLoaded) {
+  Config c = Config::defaults();
+  const auto msg = [&](const std::string& path) {
+    try {
+      c.load_file(path);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(msg("").find("no file named"), std::string::npos);
+  EXPECT_NE(msg("/").find("is a folder"), std::string::npos);
+  EXPECT_NE(msg("/dev/null/x").find("no such file"), std::string::npos);
+  EXPECT_NE(msg("/proc/self/mem").find("cannot read"), std::string::npos);
+  EXPECT_NE(msg("/dev/zero").find("not a regular file"), std::string::npos);
+  EXPECT_EQ(c, Config::defaults()) << "a refused file changes nothing";
+}
+
+TEST(Config, CountsBeyondAnIntAreRefused) {
+  Config c = Config::defaults();
+  EXPECT_THROW(c.set("fe.elements_per_link", "4294967297"), ConfigError);
+  EXPECT_THROW(c.set("fe.modes", "4294967302"), ConfigError);
+  EXPECT_NO_THROW(c.set("fe.modes", "12"));
+}
