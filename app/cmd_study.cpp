@@ -33,7 +33,13 @@ int run_study(const io::Config& config, const compare::Settings&, const StudyArg
                                    : " --grid " + args.grid);
   o.threads = args.threads;
   o.out_dir = args.out;
-  const jobs::StudyOutcome r = jobs::run_study(config, o);
+  jobs::StudyOutcome r;
+  try {
+    r = jobs::run_study(config, o);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "stiffmap study: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
   if (!r.complete) {
     std::cerr << "stiffmap study: interrupted: " << r.values_done << " of " << r.values
               << " values finished and written to " << args.out

@@ -39,6 +39,21 @@ void write_file_atomically(const std::string& path, const std::string& content) 
   }
 }
 
+void make_output_dir(const std::string& path, const std::string& option) {
+  namespace fs = std::filesystem;
+  const std::string what = option + " \"" + path + "\": ";
+  if (path.empty()) throw std::invalid_argument(what + "no folder named; give one, e.g. results");
+  std::error_code ec;
+  if (fs::exists(path, ec) && !fs::is_directory(path, ec))
+    throw std::invalid_argument(what + "is a file, not a folder; choose another " + option);
+  fs::create_directories(path, ec);
+  if (ec)
+    throw std::invalid_argument(what + "cannot create the folder: " + ec.message() +
+                                "; choose another " + option);
+  if (::access(path.c_str(), W_OK | X_OK) != 0)
+    throw std::invalid_argument(what + "cannot write into the folder: " + std::strerror(errno));
+}
+
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot read " + path);

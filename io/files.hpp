@@ -9,4 +9,8 @@ void write_file_atomically(const std::string& path, const std::string& content);
 
 std::string read_file(const std::string& path);
 
+// The output folder of a job, created if missing. Throws std::invalid_argument naming the
+// option, the path and the reason (empty, a file, not creatable, not writable).
+void make_output_dir(const std::string& path, const std::string& option = "--out");
+
 }  // namespace stiffmap::io

@@ -316,6 +316,7 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
   const std::size_t np = o.grid.size(), nm = o.elements.size();
   const double L = settings.mech.link[5].length;
   const int threads = threads_for(o.threads);
+  io::make_output_dir(o.out_dir);
   std::vector<std::vector<ConvergeRow>> rows(np);  // [pose][mesh]
   std::vector<char> done(np, 0);
 
@@ -382,13 +383,14 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
   s["elements_per_link"] = o.elements;
   s["configuration_toml"] = config.to_toml();
   s["environment"] = environment(threads);
-  s["timing"] = {{"clock", "std::chrono::steady_clock"},
-                 {"clock_resolution_ns", clock_resolution_ns()},
-                 {"fe", "median over repeats of one cold solve (no warm start), at least " +
-                            std::to_string(o.min_repeats) + " repeats and " +
-                            format_double(o.min_seconds * 1e3) + " ms per pose and mesh"},
-                 {"lumped", "one steady_clock pair around the lumped evaluation of the first repeat"},
-                 {"threads", threads}};
+  s["timing"] = {
+      {"clock", "std::chrono::steady_clock"},
+      {"clock_resolution_ns", clock_resolution_ns()},
+      {"fe", "median over repeats of one cold solve (no warm start), at least " +
+                 std::to_string(o.min_repeats) + " repeats and " +
+                 format_double(o.min_seconds * 1e3) + " ms per pose and mesh"},
+      {"lumped", "one steady_clock pair around the lumped evaluation of the first repeat"},
+      {"threads", threads}};
   s["run"] = {{"seconds", out.seconds}, {"poses_done", out.poses_done}, {"poses", np}};
   s["units"] = {
       {"fe_*_f*_rel",
@@ -400,7 +402,6 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
       {"timing_us", "microseconds per pose and variant"}};
 
   const fs::path dir(o.out_dir);
-  fs::create_directories(dir);
   write_file_atomically((dir / "convergence.csv").string(), csv);
   out.files.push_back((dir / "convergence.csv").string());
   write_file_atomically((dir / "summary.json").string(), s.dump(2) + "\n");

@@ -72,7 +72,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   const io::TimingTable ttable(o.selection);
   if (o.resume) resume_from(dir, config_toml, o, map);
   const int threads = threads_for(o.threads);
-  fs::create_directories(dir);
+  io::make_output_dir(o.out_dir);
 
   RunOptions ro;
   ro.threads = threads;

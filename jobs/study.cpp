@@ -262,7 +262,7 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
 
   StudyOutcome out;
   out.values = o.values.size();
-  fs::create_directories(dir);
+  io::make_output_dir(o.out_dir);
   InterruptGuard guard;
   std::string csv = csv_header(cols) + "\n";
   nlohmann::json rows = nlohmann::json::array();

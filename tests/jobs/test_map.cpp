@@ -350,3 +350,21 @@ TEST(Map, ALineOfPosesNeedsNoFiguresAndOtherwiseIsRefusedBeforeWriting) {
   EXPECT_TRUE(r.complete);
   EXPECT_EQ(r.poses_written, 11u);
 }
+
+TEST(Map, AnOutputPathThatIsNoFolderIsRefusedBeforeComputing) {
+  const auto file = scratch("outfile");
+  write_file_atomically(file.string(), "x");
+  const Config config = Config::defaults();
+  for (const std::string& out : {file.string(), std::string(), file.string() + "/sub"}) {
+    MapOptions o = small(out);
+    o.out_dir = out;
+    try {
+      run_map(config, settings(config), o);
+      ADD_FAILURE() << "accepted --out " << out;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--out"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(read_file(file.string()), "x");
+  fs::remove(file);
+}
