@@ -20,6 +20,7 @@
 #include "io/files.hpp"
 #include "io/summary.hpp"
 #include "jobs/runner.hpp"
+#include "mechanism/kinematics.hpp"
 #include "plots/convergence_figures.hpp"
 
 namespace stiffmap::jobs {
@@ -312,6 +313,21 @@ nlohmann::json summarize_convergence(const std::vector<ConvergeRow>& rows_in) {
 ConvergeOutcome run_converge(const Config& config, const Settings& settings,
                              const ConvergeOptions& o) {
   check(o);
+  {
+    // A study of no reachable pose would print a table of NaN: refuse it before writing.
+    const mechanism::Model mech(settings.mech);
+    mechanism::Data md;
+    std::size_t reachable = 0;
+    for (std::size_t k = 0; k < o.grid.size(); ++k)
+      reachable +=
+          mechanism::workspace_check(mech, md, {o.grid.x(k) * 1e-3, o.grid.y(k) * 1e-3, 0}) ==
+          mechanism::Reason::Reachable;
+    if (reachable == 0)
+      throw std::invalid_argument(
+          "--region: none of the " + std::to_string(o.grid.size()) +
+          " poses is in the workspace; choose a region inside it (`stiffmap "
+          "map` draws workspace.png), e.g. the default -250:250,450:650");
+  }
   const auto t_start = Clock::now();
   const std::size_t np = o.grid.size(), nm = o.elements.size();
   const double L = settings.mech.link[5].length;

@@ -392,3 +392,12 @@ TEST(Study, LocalModeMetricsFollowTheirDefinitions) {
   EXPECT_TRUE(m["err_passive_f2_max_abs_rel"].is_null());
   EXPECT_TRUE(m["fe_no_passive_local_first_frac"].is_null());
 }
+
+TEST(Converge, ARegionOutsideTheWorkspaceIsRefusedBeforeWriting) {
+  const auto dir = scratch("outside");
+  ConvergeOptions o = small_converge(dir);
+  o.grid = make_grid("1000:1100,0:100", 0, "2x2");
+  const Config config = Config::defaults();
+  EXPECT_THROW(run_converge(config, settings(config), o), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(dir));
+}
