@@ -33,12 +33,6 @@ void pair_impl(const R& lum, const R& cons, const Eigen::MatrixXd& platform_mode
 
 }  // namespace
 
-double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& W) {
-  const double num = a.dot(W * b);
-  const double den = a.dot(W * a) * b.dot(W * b);
-  return den > 0 ? num * num / den : 0.0;
-}
-
 std::vector<int> pair_modes(const Eigen::MatrixXd& score, double min_score) {
   const int rows = static_cast<int>(score.rows()), cols = static_cast<int>(score.cols());
   std::vector<int> match(rows, -1);

@@ -10,9 +10,6 @@
 
 namespace stiffmap::compare {
 
-// M_x-weighted modal assurance: (a^T W b)^2 / ((a^T W a)(b^T W b)).
-double mac(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& W);
-
 // Greedy pairing by descending score (Pairing::participation), each FE mode (column) used at
 // most once, pairs scoring below min_score left out: for each lumped mode (row) the FE mode
 // paired with it, or -1.

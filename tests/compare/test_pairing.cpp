@@ -107,11 +107,30 @@ TEST(Pairing, PairingIsGreedyByDescendingScoreWithoutReuse) {
   EXPECT_EQ(pair_modes(m), (std::vector<int>{2, 1, 3}));
   EXPECT_EQ(pair_modes(m.leftCols(2)), (std::vector<int>{0, 1, -1}));
   EXPECT_EQ(pair_modes(m, 0.5), (std::vector<int>{2, 1, -1}));
-  const Eigen::Matrix3d W = Eigen::Vector3d(2, 3, 0.01).asDiagonal();
-  const Eigen::Vector3d a(1, 2, 30), b(-0.5, 0.1, 4);
-  EXPECT_NEAR(mac(a, -7 * a, W), 1, 1e-15);
-  EXPECT_NEAR(mac(a, b, W), mac(b, a, W), 1e-15);
-  EXPECT_NEAR(mac(a, b, W), std::pow(a.dot(W * b), 2) / (a.dot(W * a) * b.dot(W * b)), 1e-15);
+}
+
+// The pairing's MAC is the M_x-weighted modal assurance: 1 for a mode against any multiple of
+// itself, (a^T W b)^2 / ((a^T W a)(b^T W b)) otherwise.
+TEST(Pairing, MacMatrixIsTheWeightedModalAssurance) {
+  const mechanism::Model mech(mechanism::table1());
+  mechanism::Data md;
+  ASSERT_EQ(mechanism::workspace_check(mech, md, {0.05, 0.55, 0}), mechanism::Reason::Reachable);
+  const lumped::Model lm(mechanism::table1());
+  lumped::Data ld;
+  lumped::evaluate(lm, ld, md, Variant::Passive);
+  const auto& r = ld.passive;
+  Eigen::MatrixXd fe(3, 2);  // an FE "mode" equal to -7 x lumped mode 2, and an arbitrary one
+  fe.col(0) = -7 * r.modes.col(1);
+  fe.col(1) = Eigen::Vector3d(-0.5e-3, 0.1e-3, 4e-3);
+  Pairing p;
+  pair(r, r, fe, p);
+  EXPECT_NEAR(p.mac_matrix(1, 0), 1, 1e-12);
+  const Eigen::Matrix3d W = r.Mx;
+  for (int l = 0; l < 3; ++l) {
+    const Eigen::Vector3d a = r.modes.col(l), b = fe.col(1);
+    EXPECT_NEAR(p.mac_matrix(l, 1), std::pow(a.dot(W * b), 2) / (a.dot(W * a) * b.dot(W * b)),
+                1e-12);
+  }
 }
 
 // Lumped f1 and f2 find their FE counterparts among the default 6 modes everywhere in the default
