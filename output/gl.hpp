@@ -15,7 +15,9 @@ namespace stiffmap::output {
 void check_gl(const char* where);
 
 // A colour framebuffer object, multisampled when the driver allows, resolved into a single-sample
-// one for reading. Reused while the size stays the same.
+// one for reading. One pair is kept per size (up to kMaxSizes, least recently used dropped):
+// llvmpipe zero-fills a renderbuffer when it is created (~40 MB at 1600x1200 with 4 samples), and
+// a map's figures alternate between three heights.
 class GlFramebuffer {
  public:
   GlFramebuffer() = default;
@@ -30,16 +32,23 @@ class GlFramebuffer {
   // faults than the read itself.
   void read(std::vector<unsigned char>& out);
   void release();
-  int width() const { return width_; }
-  int height() const { return height_; }
+  int width() const { return current_.width; }
+  int height() const { return current_.height; }
+
+  static constexpr std::size_t kMaxSizes = 4;
 
  private:
-  void create(int width, int height, int samples);
+  struct Buffers {
+    int width = 0, height = 0, samples = 0;
+    GLuint draw_fbo = 0, draw_rb = 0, resolve_fbo = 0, resolve_rb = 0;
+  };
+  static Buffers create(int width, int height, int samples);
+  static void destroy(Buffers& b);
 
-  int width_ = 0, height_ = 0, samples_ = 0;
+  Buffers current_;                       // bound by the last bind()
+  std::vector<Buffers> spare_;            // other sizes, most recently used last
   int pack_invert_ = -1;                  // GL_MESA_pack_invert: -1 not yet asked, 0 no, 1 yes
   std::vector<unsigned char> bottom_up_;  // without pack_invert: rows as read, before flipping
-  GLuint draw_fbo_ = 0, draw_rb_ = 0, resolve_fbo_ = 0, resolve_rb_ = 0;
 };
 
 }  // namespace stiffmap::output

@@ -19,13 +19,18 @@ void check_gl(const char* where) {
 
 GlFramebuffer::~GlFramebuffer() { release(); }
 
+void GlFramebuffer::destroy(Buffers& b) {
+  if (b.draw_fbo != 0 && b.draw_fbo != b.resolve_fbo) glDeleteFramebuffers(1, &b.draw_fbo);
+  if (b.draw_rb != 0 && b.draw_rb != b.resolve_rb) glDeleteRenderbuffers(1, &b.draw_rb);
+  if (b.resolve_fbo != 0) glDeleteFramebuffers(1, &b.resolve_fbo);
+  if (b.resolve_rb != 0) glDeleteRenderbuffers(1, &b.resolve_rb);
+  b = Buffers{};
+}
+
 void GlFramebuffer::release() {
-  if (draw_fbo_ != 0 && draw_fbo_ != resolve_fbo_) glDeleteFramebuffers(1, &draw_fbo_);
-  if (draw_rb_ != 0 && draw_rb_ != resolve_rb_) glDeleteRenderbuffers(1, &draw_rb_);
-  if (resolve_fbo_ != 0) glDeleteFramebuffers(1, &resolve_fbo_);
-  if (resolve_rb_ != 0) glDeleteRenderbuffers(1, &resolve_rb_);
-  draw_fbo_ = draw_rb_ = resolve_fbo_ = resolve_rb_ = 0;
-  width_ = height_ = samples_ = 0;
+  destroy(current_);
+  for (Buffers& b : spare_) destroy(b);
+  spare_.clear();
 }
 
 namespace {
@@ -53,30 +58,54 @@ void make_fbo(GLuint& fbo, GLuint& rb, int width, int height, int samples) {
 
 }  // namespace
 
-void GlFramebuffer::create(int width, int height, int samples) {
-  release();
+GlFramebuffer::Buffers GlFramebuffer::create(int width, int height, int samples) {
   GLint max_size = 0;
   glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
   if (width > max_size || height > max_size) {
     throw std::runtime_error("figure " + std::to_string(width) + "x" + std::to_string(height) +
                              " exceeds the GL renderbuffer limit " + std::to_string(max_size));
   }
-  make_fbo(resolve_fbo_, resolve_rb_, width, height, 1);
-  if (samples > 1) {
-    make_fbo(draw_fbo_, draw_rb_, width, height, samples);
-  } else {
-    draw_fbo_ = resolve_fbo_;
-    draw_rb_ = resolve_rb_;
+  Buffers b;
+  try {
+    make_fbo(b.resolve_fbo, b.resolve_rb, width, height, 1);
+    if (samples > 1) {
+      make_fbo(b.draw_fbo, b.draw_rb, width, height, samples);
+    } else {
+      b.draw_fbo = b.resolve_fbo;
+      b.draw_rb = b.resolve_rb;
+    }
+    check_gl("creating the framebuffer");
+  } catch (...) {
+    destroy(b);
+    throw;
   }
-  width_ = width;
-  height_ = height;
-  samples_ = samples;
-  check_gl("creating the framebuffer");
+  b.width = width;
+  b.height = height;
+  b.samples = samples;
+  return b;
 }
 
 void GlFramebuffer::bind(int width, int height, int samples) {
-  if (width != width_ || height != height_ || samples != samples_) create(width, height, samples);
-  glBindFramebuffer(GL_FRAMEBUFFER, draw_fbo_);
+  if (width != current_.width || height != current_.height || samples != current_.samples) {
+    const auto same = [&](const Buffers& b) {
+      return b.width == width && b.height == height && b.samples == samples;
+    };
+    const auto it = std::find_if(spare_.begin(), spare_.end(), same);
+    Buffers next;
+    if (it != spare_.end()) {
+      next = *it;
+      spare_.erase(it);
+    } else {
+      if (current_.width != 0 && spare_.size() + 1 >= kMaxSizes) {
+        destroy(spare_.front());
+        spare_.erase(spare_.begin());
+      }
+      next = create(width, height, samples);
+    }
+    if (current_.width != 0) spare_.push_back(current_);
+    current_ = next;
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, current_.draw_fbo);
   glViewport(0, 0, width, height);
   check_gl("binding the framebuffer");
 }
@@ -97,27 +126,28 @@ void GlFramebuffer::read(std::vector<unsigned char>& out) {
       if (name != nullptr && std::strcmp(name, "GL_MESA_pack_invert") == 0) pack_invert_ = 1;
     }
   }
-  if (draw_fbo_ != resolve_fbo_) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo_);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo_);
-    glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
-                      GL_NEAREST);
+  if (current_.draw_fbo != current_.resolve_fbo) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, current_.draw_fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, current_.resolve_fbo);
+    glBlitFramebuffer(0, 0, current_.width, current_.height, 0, 0, current_.width, current_.height,
+                      GL_COLOR_BUFFER_BIT, GL_NEAREST);
   }
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo_);
-  const std::size_t row = static_cast<std::size_t>(width_) * 4;
-  const std::size_t size = row * static_cast<std::size_t>(height_);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, current_.resolve_fbo);
+  const std::size_t row = static_cast<std::size_t>(current_.width) * 4;
+  const std::size_t size = row * static_cast<std::size_t>(current_.height);
   out.resize(size);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   if (pack_invert_ == 1) {
     // Rows come top-down straight into `out`.
     glPixelStorei(GL_PACK_INVERT_MESA, GL_TRUE);
-    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, out.data());
+    glReadPixels(0, 0, current_.width, current_.height, GL_RGBA, GL_UNSIGNED_BYTE, out.data());
     glPixelStorei(GL_PACK_INVERT_MESA, GL_FALSE);
   } else {
     bottom_up_.resize(size);
-    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up_.data());
-    for (int y = 0; y < height_; ++y) {
-      std::copy_n(bottom_up_.data() + (height_ - 1 - y) * row, row, out.data() + y * row);
+    glReadPixels(0, 0, current_.width, current_.height, GL_RGBA, GL_UNSIGNED_BYTE,
+                 bottom_up_.data());
+    for (int y = 0; y < current_.height; ++y) {
+      std::copy_n(bottom_up_.data() + (current_.height - 1 - y) * row, row, out.data() + y * row);
     }
   }
   check_gl("reading the framebuffer");
