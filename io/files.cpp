@@ -7,7 +7,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace stiffmap::io {
@@ -42,9 +41,23 @@ void write_file_atomically(const std::string& path, const std::string& content) 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot read " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  // One read into a string of the file's size: streaming a 7 MB map.csv through an ostringstream
+  // grows and copies its buffer a dozen times (~6 % of `stiffmap render`).
+  std::string text;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size > 0) {
+    text.resize(static_cast<std::size_t>(size));
+    in.read(text.data(), size);
+    text.resize(static_cast<std::size_t>(in.gcount()));
+  }
+  // Anything appended since tellg (or a stream without a size) is read as well.
+  in.clear();
+  char buf[4096];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0)
+    text.append(buf, static_cast<std::size_t>(in.gcount()));
+  return text;
 }
 
 }  // namespace stiffmap::io
