@@ -15,9 +15,10 @@ namespace stiffmap::output {
 void check_gl(const char* where);
 
 // A colour framebuffer object, multisampled when the driver allows, resolved into a single-sample
-// one for reading. One pair is kept per size (up to kMaxSizes, least recently used dropped):
-// llvmpipe zero-fills a renderbuffer when it is created (~40 MB at 1600x1200 with 4 samples), and
-// a map's figures alternate between three heights.
+// one for reading. It is kept at the largest size bound so far and a smaller figure is drawn into
+// its bottom-left corner (viewport, resolve and read-back cover that corner only; the clear stays
+// a whole-buffer one, llvmpipe's fast path). llvmpipe zero-fills a renderbuffer when it creates
+// it (~40 MB at 1600x1200 with 4 samples), and a map's figures alternate between three heights.
 class GlFramebuffer {
  public:
   GlFramebuffer() = default;
@@ -32,10 +33,8 @@ class GlFramebuffer {
   // faults than the read itself.
   void read(std::vector<unsigned char>& out);
   void release();
-  int width() const { return current_.width; }
-  int height() const { return current_.height; }
-
-  static constexpr std::size_t kMaxSizes = 4;
+  int width() const { return view_width_; }
+  int height() const { return view_height_; }
 
  private:
   struct Buffers {
@@ -45,8 +44,8 @@ class GlFramebuffer {
   static Buffers create(int width, int height, int samples);
   static void destroy(Buffers& b);
 
-  Buffers current_;                       // bound by the last bind()
-  std::vector<Buffers> spare_;            // other sizes, most recently used last
+  int view_width_ = 0, view_height_ = 0;
+  Buffers current_;
   int pack_invert_ = -1;                  // GL_MESA_pack_invert: -1 not yet asked, 0 no, 1 yes
   std::vector<unsigned char> bottom_up_;  // without pack_invert: rows as read, before flipping
 };

@@ -27,11 +27,7 @@ void GlFramebuffer::destroy(Buffers& b) {
   b = Buffers{};
 }
 
-void GlFramebuffer::release() {
-  destroy(current_);
-  for (Buffers& b : spare_) destroy(b);
-  spare_.clear();
-}
+void GlFramebuffer::release() { destroy(current_); }
 
 namespace {
 
@@ -86,27 +82,17 @@ GlFramebuffer::Buffers GlFramebuffer::create(int width, int height, int samples)
 }
 
 void GlFramebuffer::bind(int width, int height, int samples) {
-  if (width != current_.width || height != current_.height || samples != current_.samples) {
-    const auto same = [&](const Buffers& b) {
-      return b.width == width && b.height == height && b.samples == samples;
-    };
-    const auto it = std::find_if(spare_.begin(), spare_.end(), same);
-    Buffers next;
-    if (it != spare_.end()) {
-      next = *it;
-      spare_.erase(it);
-    } else {
-      if (current_.width != 0 && spare_.size() + 1 >= kMaxSizes) {
-        destroy(spare_.front());
-        spare_.erase(spare_.begin());
-      }
-      next = create(width, height, samples);
-    }
-    if (current_.width != 0) spare_.push_back(current_);
-    current_ = next;
+  if (width > current_.width || height > current_.height || samples != current_.samples) {
+    // Grown to cover every size drawn so far, so alternating sizes never re-create it.
+    const int w = samples == current_.samples ? std::max(width, current_.width) : width;
+    const int h = samples == current_.samples ? std::max(height, current_.height) : height;
+    destroy(current_);
+    current_ = create(w, h, samples);
   }
   glBindFramebuffer(GL_FRAMEBUFFER, current_.draw_fbo);
   glViewport(0, 0, width, height);
+  view_width_ = width;
+  view_height_ = height;
   check_gl("binding the framebuffer");
 }
 
@@ -129,25 +115,24 @@ void GlFramebuffer::read(std::vector<unsigned char>& out) {
   if (current_.draw_fbo != current_.resolve_fbo) {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, current_.draw_fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, current_.resolve_fbo);
-    glBlitFramebuffer(0, 0, current_.width, current_.height, 0, 0, current_.width, current_.height,
+    glBlitFramebuffer(0, 0, view_width_, view_height_, 0, 0, view_width_, view_height_,
                       GL_COLOR_BUFFER_BIT, GL_NEAREST);
   }
   glBindFramebuffer(GL_READ_FRAMEBUFFER, current_.resolve_fbo);
-  const std::size_t row = static_cast<std::size_t>(current_.width) * 4;
-  const std::size_t size = row * static_cast<std::size_t>(current_.height);
+  const std::size_t row = static_cast<std::size_t>(view_width_) * 4;
+  const std::size_t size = row * static_cast<std::size_t>(view_height_);
   out.resize(size);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   if (pack_invert_ == 1) {
     // Rows come top-down straight into `out`.
     glPixelStorei(GL_PACK_INVERT_MESA, GL_TRUE);
-    glReadPixels(0, 0, current_.width, current_.height, GL_RGBA, GL_UNSIGNED_BYTE, out.data());
+    glReadPixels(0, 0, view_width_, view_height_, GL_RGBA, GL_UNSIGNED_BYTE, out.data());
     glPixelStorei(GL_PACK_INVERT_MESA, GL_FALSE);
   } else {
     bottom_up_.resize(size);
-    glReadPixels(0, 0, current_.width, current_.height, GL_RGBA, GL_UNSIGNED_BYTE,
-                 bottom_up_.data());
-    for (int y = 0; y < current_.height; ++y) {
-      std::copy_n(bottom_up_.data() + (current_.height - 1 - y) * row, row, out.data() + y * row);
+    glReadPixels(0, 0, view_width_, view_height_, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up_.data());
+    for (int y = 0; y < view_height_; ++y) {
+      std::copy_n(bottom_up_.data() + (view_height_ - 1 - y) * row, row, out.data() + y * row);
     }
   }
   check_gl("reading the framebuffer");

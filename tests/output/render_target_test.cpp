@@ -60,3 +60,28 @@ TEST(RenderTarget, FieldRunMatchesCellByCell) {
   EXPECT_LE(worst, 2);
   EXPECT_NE(a.at(100, 30), (so::Rgb{255, 255, 255}));  // the field was drawn
 }
+
+// The framebuffer is kept at the largest size drawn so far; a smaller scene drawn after a larger
+// one (in its corner, clipped batches included) gives the pixels of a fresh target.
+TEST(RenderTarget, SmallerSceneAfterALargerOneMatchesAFreshTarget) {
+  auto small = [] {
+    so::Canvas canvas(90, 40);
+    canvas.rect(0, 0, 20, 10, so::Color{1, 0, 0, 1});
+    canvas.rect(70, 30, 90, 40, so::Color{0, 0, 1, 1});
+    canvas.set_clip(so::ClipRect{10, 0, 80, 40});
+    canvas.segment({5, 35}, {85, 5}, so::LineStyle{2.5, {0, 0.5, 0, 1}, {}});
+    return canvas.scene();
+  };
+  so::Canvas large(200, 150);
+  large.rect(0, 0, 200, 150, so::Color{0, 1, 0, 1});
+  auto fresh = so::make_osmesa_target();
+  const so::Image expected = so::render_scene(small(), *fresh);
+  auto reused = so::make_osmesa_target();
+  so::render_scene(large.scene(), *reused);
+  const so::Image got = so::render_scene(small(), *reused);
+  ASSERT_EQ(got.width, 90);
+  ASSERT_EQ(got.height, 40);
+  EXPECT_EQ(got.at(2, 2), (so::Rgb{255, 0, 0}));
+  EXPECT_EQ(got.at(88, 38), (so::Rgb{0, 0, 255}));
+  EXPECT_TRUE(got.rgba == expected.rgba);
+}
