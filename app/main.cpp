@@ -1,12 +1,20 @@
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include "app/commands.hpp"
 #include "io/config.hpp"
+
+#if defined(__linux__) && defined(__GLIBC__)
+#include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
 
 namespace {
 
@@ -19,9 +27,44 @@ bool parse_finite(const std::string& text, double& out) {
   return res.ec == std::errc() && res.ptr == end && std::isfinite(out);
 }
 
+// Figures allocate buffers of tens of MB (llvmpipe's 4x multisampled framebuffer is 31 MB at
+// 1600x1200 and is zero-filled when created; images, PNG and vertex buffers; map.csv read back)
+// and every 4 KB page of them costs a page fault, ~25 % of `stiffmap render` on a VM. Two
+// settings of the main malloc arena cut that (docs/rendering.md, "Cost"):
+//  - blocks up to 32 MB come from the heap rather than a fresh mmap each (glibc's dynamic mmap
+//    threshold otherwise flips between the two as big blocks are freed), and freed memory stays
+//    in the heap (trim threshold 512 MB) to be reused without faulting again;
+//  - the heap is grown once by 256 MB of address space (untouched, so no memory yet) marked
+//    MADV_HUGEPAGE, so that where transparent huge pages are "madvise" (Debian's default) its
+//    pages fault in 2 MB at a time, as GLIBC_TUNABLES=glibc.malloc.hugetlb=1 would do.
+// Both are hints: if any call fails the process runs as it would without them.
+void tune_malloc() {
+#if defined(__linux__) && defined(__GLIBC__)
+  constexpr int kMb = 1 << 20;
+  if (mallopt(M_MMAP_THRESHOLD, 32 * kMb) != 1) return;
+  mallopt(M_TRIM_THRESHOLD, 512 * kMb);
+  const long page = sysconf(_SC_PAGESIZE);
+  auto* const before = static_cast<char*>(sbrk(0));
+  // A block larger than the heap's free top, so that malloc grows the heap, by the block and the
+  // pad.
+  mallopt(M_TOP_PAD, 248 * kMb);
+  void* grow = std::malloc(8 * kMb);
+  mallopt(M_TOP_PAD, 128 * 1024);  // glibc's default
+  auto* const after = static_cast<char*>(sbrk(0));
+  if (grow != nullptr && before != reinterpret_cast<char*>(-1) && after > before && page > 0) {
+    const auto start = (reinterpret_cast<std::uintptr_t>(before) + page - 1) /
+                       static_cast<std::uintptr_t>(page) * static_cast<std::uintptr_t>(page);
+    const auto end = reinterpret_cast<std::uintptr_t>(after);
+    if (end > start) madvise(reinterpret_cast<void*>(start), end - start, MADV_HUGEPAGE);
+  }
+  std::free(grow);
+#endif
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  tune_malloc();
   CLI::App cli{
       "stiffmap: stiffness and natural frequencies of the 2RSS+PPaP parallel manipulator over "
       "its workspace,\nwith the lumped model of the paper and a beam finite-element reference.\n"
