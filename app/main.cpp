@@ -35,8 +35,9 @@ bool parse_finite(const std::string& text, double& out) {
 //    threshold otherwise flips between the two as big blocks are freed), and freed memory stays
 //    in the heap (trim threshold 512 MB) to be reused without faulting again;
 //  - the heap is grown once by 256 MB of address space (untouched, so no memory yet) marked
-//    MADV_HUGEPAGE, so that where transparent huge pages are "madvise" (Debian's default) its
-//    pages fault in 2 MB at a time, as GLIBC_TUNABLES=glibc.malloc.hugetlb=1 would do.
+//    MADV_HUGEPAGE, so that where transparent huge pages are "madvise" (this VM) its
+//    pages fault in 2 MB at a time (under "always" the mark changes nothing), as
+//    GLIBC_TUNABLES=glibc.malloc.hugetlb=1 would do.
 // Both are hints: if any call fails the process runs as it would without them.
 void tune_malloc() {
 #if defined(__linux__) && defined(__GLIBC__)
