@@ -15,7 +15,10 @@ namespace stiffmap::output {
 void check_gl(const char* where);
 
 // A colour framebuffer object, multisampled when the driver allows, resolved into a single-sample
-// one for reading. Reused while the size stays the same.
+// one for reading. It is kept at the largest size bound so far and a smaller figure is drawn into
+// its bottom-left corner (viewport, resolve and read-back cover that corner only; the clear stays
+// a whole-buffer one, llvmpipe's fast path). llvmpipe zero-fills a renderbuffer when it creates
+// it (~40 MB at 1600x1200 with 4 samples), and a map's figures alternate between three heights.
 class GlFramebuffer {
  public:
   GlFramebuffer() = default;
@@ -30,16 +33,21 @@ class GlFramebuffer {
   // faults than the read itself.
   void read(std::vector<unsigned char>& out);
   void release();
-  int width() const { return width_; }
-  int height() const { return height_; }
+  int width() const { return view_width_; }
+  int height() const { return view_height_; }
 
  private:
-  void create(int width, int height, int samples);
+  struct Buffers {
+    int width = 0, height = 0, samples = 0;
+    GLuint draw_fbo = 0, draw_rb = 0, resolve_fbo = 0, resolve_rb = 0;
+  };
+  static Buffers create(int width, int height, int samples);
+  static void destroy(Buffers& b);
 
-  int width_ = 0, height_ = 0, samples_ = 0;
+  int view_width_ = 0, view_height_ = 0;
+  Buffers current_;
   int pack_invert_ = -1;                  // GL_MESA_pack_invert: -1 not yet asked, 0 no, 1 yes
   std::vector<unsigned char> bottom_up_;  // without pack_invert: rows as read, before flipping
-  GLuint draw_fbo_ = 0, draw_rb_ = 0, resolve_fbo_ = 0, resolve_rb_ = 0;
 };
 
 }  // namespace stiffmap::output
