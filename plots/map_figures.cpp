@@ -1,5 +1,6 @@
 #include "plots/map_figures.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -443,6 +444,11 @@ std::vector<std::string> write_map_figures(const std::string& dir, const compare
                p / "error_frequency.png", written);
   if (o.modes && has(d, first_frequency(ModelKind::Fe, P)))
     modes_figure(d, o, p / "modes.png", written);
+  // A figure of an earlier map in this folder (another selection) would not match this one.
+  for (const auto& f : map_figure_files())
+    if (std::none_of(written.begin(), written.end(),
+                     [&](const std::string& w) { return fs::path(w).filename() == f; }))
+      fs::remove(p / f);
   return written;
 }
 

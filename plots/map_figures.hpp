@@ -19,7 +19,8 @@ struct FigureOptions {
   bool modes = true;  // modes.png needs one FE evaluation at the centre pose
 };
 
-// Writes into dir every figure the map's data allows and returns the files written.
+// Writes into dir every figure the map's data allows, removes the other files of the set (an
+// earlier map's), and returns the files written.
 std::vector<std::string> write_map_figures(const std::string& dir, const compare::MapResult& map,
                                            const FigureOptions& options);
 
