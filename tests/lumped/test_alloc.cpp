@@ -10,7 +10,9 @@ namespace {
 std::atomic<long> g_allocations{0};
 }
 
-// Counts every heap allocation of this test binary.
+// Counts every heap allocation of this test binary. GCC 12 at -O1 takes these replacements for a
+// mismatched new/free pair; they are the replaceable global operators, matched by definition.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
