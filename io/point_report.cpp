@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "compare/parts.hpp"
 #include "mechanism/kinematics.hpp"
 
 namespace stiffmap::io {
@@ -42,6 +43,14 @@ nlohmann::ordered_json variant_json(const VariantResult& r, Variant v, bool lump
     j["matched_to_lumped"] = r.matched_to_lumped;
     j["mac"] = r.mac;
     j["platform_share"] = r.platform_share;
+    nlohmann::ordered_json parts = nlohmann::ordered_json::array();
+    for (std::size_t m = 0; m < r.frequencies_hz.size(); ++m) {
+      const auto shares = part_shares(r, static_cast<int>(m));
+      nlohmann::ordered_json p;
+      for (int k = 0; k < kPartCount; ++k) p[part_key(k)] = shares[k];
+      parts.push_back(p);
+    }
+    j["parts"] = parts;
     j["dofs"] = r.dofs;
     j["elements"] = r.elements;
     j["seconds"] = {{"mesh", r.stages.mesh},
@@ -176,12 +185,23 @@ std::string point_text(const Settings& settings, const PoseRecord& p) {
           1);
     }
     if (b.computed) {
-      s += "  FE modes (Hz, share of modal mass in platform motion):\n   ";
-      for (std::size_t j = 0; j < b.frequencies_hz.size(); ++j)
-        append(s, " %d: %.2f (%.2f)", static_cast<int>(j + 1), b.frequencies_hz[j],
-               j < b.platform_share.size() ? b.platform_share[j] : 0.0);
+      s += "  FE modes (share of modal mass in platform motion; the part holding most kinetic "
+           "energy):\n";
+      for (std::size_t j = 0; j < b.frequencies_hz.size(); ++j) {
+        const auto shares = part_shares(b, static_cast<int>(j));
+        const int part = dominant_part(shares);
+        int lumped = -1;
+        for (std::size_t i = 0; i < b.matched_to_lumped.size(); ++i)
+          if (b.matched_to_lumped[i] == static_cast<int>(j)) lumped = static_cast<int>(i);
+        char paired[48] = "no lumped counterpart";
+        if (lumped >= 0) std::snprintf(paired, sizeof paired, "paired with lumped f%d", lumped + 1);
+        append(s, "    FE mode %d: %8.2f Hz, share at B %.2f, most energy in %s (%.2f), %s\n",
+               static_cast<int>(j + 1), b.frequencies_hz[j],
+               j < b.platform_share.size() ? b.platform_share[j] : 0.0, part_name(part),
+               shares[part], paired);
+      }
       append(s,
-             "\n  FE mesh: %d elements, %d unknowns\n  FE time, cold (a map reuses the mesh and "
+             "  FE mesh: %d elements, %d unknowns\n  FE time, cold (a map reuses the mesh and "
              "is faster): mesh %.1f µs, assemble %.1f µs, factor %.1f µs, static %.1f µs, "
              "eigen %.1f µs, total %.1f µs\n",
              b.elements, b.dofs, b.stages.mesh * 1e6, b.stages.assemble * 1e6,

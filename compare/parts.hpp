@@ -1,0 +1,23 @@
+#pragma once
+// The parts of the mechanism a mode's kinetic energy is told apart by: which link vibrates.
+#include <array>
+
+#include "compare/evaluate.hpp"
+
+namespace stiffmap::compare {
+
+inline constexpr int kPartCount = 9;
+
+// "l1" … "l4", "l7", "l8", "coupler", "cursor", "platform": stable keys for JSON and CSV.
+const char* part_key(int part);
+// "link 1" … "crank 8", "coupler", "cursor", "platform": for people.
+const char* part_name(int part);
+
+// The share of FE mode j's kinetic energy in each part (the platform's includes a rigid
+// platform's point mass); sums to 1 up to round-off. Zeros when the FE was not computed.
+std::array<double, kPartCount> part_shares(const VariantResult& fe, int j);
+
+// The part holding the largest share of FE mode j's kinetic energy.
+int dominant_part(const std::array<double, kPartCount>& shares);
+
+}  // namespace stiffmap::compare
