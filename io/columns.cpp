@@ -50,12 +50,7 @@ Col value(std::string name, std::string unit, std::function<double(const PoseRec
 
 Col derived(std::string name, std::string unit, ColumnKind kind,
             std::function<double(const PoseRecord&)> get) {
-  Col c;
-  c.name = std::move(name);
-  c.unit = std::move(unit);
-  c.kind = kind;
-  c.get = std::move(get);
-  return c;
+  return computed_column<PoseRecord>(std::move(name), std::move(unit), kind, std::move(get));
 }
 
 // Lumped and FE results of one variant: the value columns. A result that is not computed

@@ -38,6 +38,18 @@ struct Column {
   std::function<void(Record&, const std::string&)> set_text;
 };
 
+// A column read off a record (written, not read back: no setter).
+template <class Record>
+Column<Record> computed_column(std::string name, std::string unit, ColumnKind kind,
+                               std::function<double(const Record&)> get) {
+  Column<Record> c;
+  c.name = std::move(name);
+  c.unit = std::move(unit);
+  c.kind = kind;
+  c.get = std::move(get);
+  return c;
+}
+
 // map.csv: results only, so that the file is identical whatever the thread count or an
 // interruption; per-pose costs go to timings.csv.
 class MapTable {

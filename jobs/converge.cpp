@@ -122,12 +122,8 @@ std::vector<Col> convergence_columns() {
   std::vector<Col> c;
   const auto add = [&](std::string name, std::string unit, io::ColumnKind kind,
                        std::function<double(const ConvergeRow&)> get) {
-    Col col;
-    col.name = std::move(name);
-    col.unit = std::move(unit);
-    col.kind = kind;
-    col.get = std::move(get);
-    c.push_back(std::move(col));
+    c.push_back(
+        io::computed_column<ConvergeRow>(std::move(name), std::move(unit), kind, std::move(get)));
   };
   using K = io::ColumnKind;
   add("x_mm", "mm", K::Value, [](const ConvergeRow& r) { return r.x_mm; });
