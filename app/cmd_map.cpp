@@ -74,6 +74,15 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
     return kExitBadInput;
   }
+  if (!r.recovered.empty())
+    std::cerr << "stiffmap map: --resume: dropped what a crash left unfinished after the last "
+                 "checkpoint ("
+              << r.recovered << "); those poses were computed again\n";
+  if (r.figures_interrupted) {
+    std::cerr << "stiffmap map: interrupted while drawing the figures: the map in " << args.out
+              << " is complete; draw them with `stiffmap render " << args.out << "`\n";
+    return kExitInterrupted;
+  }
   if (!r.complete) {
     std::cerr << "stiffmap map: interrupted: " << r.poses_written << " of " << r.poses
               << " poses written to " << args.out << "; continue with `stiffmap map --resume` "

@@ -2,6 +2,7 @@
 #include <charconv>
 #include <cmath>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 
 #include "app/commands.hpp"
@@ -56,21 +57,29 @@ int run_render(const RenderArgs& a) {
     std::cerr << "stiffmap render: error: " << e.what() << "\n";
     return kExitBadInput;
   }
-  io::MapFolder folder;
+  std::optional<plots::MapFields> fields;
   try {
-    folder = io::read_map_folder(a.dir);
+    const io::MapManifest m = io::read_map_manifest(a.dir);
+    const std::size_t nx = m.grid.x_mm.size();
+    fields.emplace(m.settings, m.selection, m.grid);
+    const io::RowsRead r =
+        io::read_map_rows(a.dir, m, false,
+                          [&](std::size_t iy, const std::vector<compare::PoseRecord>& p,
+                              const std::vector<compare::PoseTiming>&) {
+                            for (std::size_t ix = 0; ix < nx; ++ix)
+                              fields->add(iy * nx + ix, p[ix]);
+                          });
+    if (!m.complete || r.lines != m.grid.y_mm.size()) {
+      std::cerr << "stiffmap render: error: " << a.dir << "/map.csv holds " << r.lines << " of "
+                << m.grid.y_mm.size()
+                << " grid lines: finish it with `stiffmap map --resume` first\n";
+      return kExitBadInput;
+    }
   } catch (const std::exception& e) {
     std::cerr << "stiffmap render: error: " << e.what() << "\n";
     return kExitBadInput;
   }
-  if (!folder.map.complete()) {
-    std::cerr << "stiffmap render: error: " << a.dir << "/map.csv holds "
-              << std::count(folder.map.line_done.begin(), folder.map.line_done.end(), 1) << " of "
-              << folder.map.line_done.size()
-              << " grid lines: finish it with `stiffmap map --resume` first\n";
-    return kExitBadInput;
-  }
-  const auto written = plots::write_map_figures(a.dir, folder.map, o);
+  const auto written = plots::write_map_figures(a.dir, *fields, o);
   for (const auto& f : written) std::cout << f << "\n";
   return kExitOk;
 }

@@ -1,5 +1,6 @@
 #include "io/files.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -35,6 +36,13 @@ void write_file_atomically(const std::string& path, const std::string& content) 
   if (ec) {
     fs::remove(tmp);
     throw std::runtime_error("cannot rename " + tmp.string() + " to " + path + ": " + ec.message());
+  }
+  // The rename itself is durable only once the folder is synced.
+  const std::string folder = target.has_parent_path() ? target.parent_path().string() : ".";
+  const int d = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (d >= 0) {
+    ::fsync(d);
+    ::close(d);
   }
 }
 

@@ -6,6 +6,7 @@
 #include "io/columns.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
+#include "io/csv_reader.hpp"
 #include "io/files.hpp"
 
 namespace stiffmap::io {
@@ -43,77 +44,143 @@ std::string read(const fs::path& p) {
   }
 }
 
+std::string line_text(const std::string& file, std::size_t line) {
+  return file + " line " + std::to_string(line);
+}
+
 }  // namespace
 
-MapFolder read_map_folder(const std::string& dir_name) {
+MapManifest read_map_manifest(const std::string& dir_name) {
   const fs::path dir(dir_name);
   const std::string sp = (dir / "summary.json").string();
-  MapFolder f;
-  compare::MapResult& map = f.map;
+  MapManifest f;
   try {
     f.summary = nlohmann::json::parse(read(sp));
     f.configuration_toml = f.summary.at("configuration_toml").get<std::string>();
-    map.grid.x_mm = f.summary.at("grid").at("x_mm").get<std::vector<double>>();
-    map.grid.y_mm = f.summary.at("grid").at("y_mm").get<std::vector<double>>();
-    map.selection = selection_of(f.summary.at("selection"), sp);
+    f.grid.x_mm = f.summary.at("grid").at("x_mm").get<std::vector<double>>();
+    f.grid.y_mm = f.summary.at("grid").at("y_mm").get<std::vector<double>>();
+    f.selection = selection_of(f.summary.at("selection"), sp);
+    f.complete = f.summary.at("complete").get<bool>();
+    if (f.summary.contains("checkpoint")) {
+      const auto& c = f.summary["checkpoint"];
+      f.checkpoint.lines = c.at("lines").get<std::size_t>();
+      f.checkpoint.map_bytes = c.at("map_csv_bytes").get<std::uint64_t>();
+      f.checkpoint.timings_bytes = c.at("timings_csv_bytes").get<std::uint64_t>();
+    }
   } catch (const nlohmann::json::exception& e) {
     throw ReadError(sp + " is not a summary written by `stiffmap map` (" + e.what() +
                     "): the file was damaged or is from another program");
   }
-  if (map.grid.x_mm.empty() || map.grid.y_mm.empty())
+  if (f.grid.x_mm.empty() || f.grid.y_mm.empty())
     throw ReadError(sp + ": the grid is empty: the file was damaged");
+  if (f.checkpoint.lines > f.grid.y_mm.size() ||
+      (f.complete && f.checkpoint.lines != f.grid.y_mm.size()))
+    throw ReadError(sp + ": its checkpoint of " + std::to_string(f.checkpoint.lines) +
+                    " grid lines does not fit its grid of " + std::to_string(f.grid.y_mm.size()) +
+                    ": the file was damaged");
   Config config = Config::defaults();
   config.load_string(f.configuration_toml, sp);
-  map.settings = settings(config);
+  f.settings = settings(config);
+  return f;
+}
 
-  const std::size_t nx = map.grid.x_mm.size(), ny = map.grid.y_mm.size();
-  map.poses.assign(map.grid.size(), compare::PoseRecord{});
-  map.timing.assign(map.grid.size(), compare::PoseTiming{});
-  map.line_done.assign(ny, 0);
-  const MapTable table(map.selection, map.settings.fe.modes, map.error_length());
-  const TimingTable ttable(map.selection);
+RowsRead read_map_rows(const std::string& dir_name, const MapManifest& mf, bool tolerant,
+                       const LineSink& sink) {
+  const fs::path dir(dir_name);
+  const std::size_t nx = mf.grid.x_mm.size(), ny = mf.grid.y_mm.size();
+  const MapTable table(mf.selection, mf.settings.fe.modes, mf.settings.mech.link[5].length);
+  const TimingTable ttable(mf.selection);
   const std::string mp = (dir / "map.csv").string(), tp = (dir / "timings.csv").string();
-  const CsvTable m = parse_csv(read(mp));
-  const CsvTable t = parse_csv(read(tp));
-  if (csv_header(m.columns) != table.header())
+  CsvReader m(mp), t(tp);
+  std::vector<std::string> mc, tc;
+  if (!m.next(mc) || !m.terminated() || csv_header(mc) != table.header())
     throw ReadError(mp +
                     ": the header does not match the columns its summary.json's selection "
                     "and configuration give: the file was edited");
-  if (csv_header(t.columns) != ttable.header())
+  if (!t.next(tc) || !t.terminated() || csv_header(tc) != ttable.header())
     throw ReadError(tp + ": the header does not match its summary.json: the file was edited");
-  if (!m.ends_with_newline || !t.ends_with_newline)
-    throw ReadError("the last line of " + (m.ends_with_newline ? tp : mp) +
-                    " is cut: the file was damaged");
-  if (m.rows.size() != t.rows.size() || m.rows.size() % nx)
-    throw ReadError(mp + " and " + tp + " hold " + std::to_string(m.rows.size()) + " and " +
-                    std::to_string(t.rows.size()) +
-                    " rows, not the same whole number of grid lines of " + std::to_string(nx) +
-                    " poses: the files were damaged");
-  for (std::size_t r = 0; r < m.rows.size(); r += nx) {
-    const double y = m.number(r, 1);
-    const auto it = std::find(map.grid.y_mm.begin(), map.grid.y_mm.end(), y);
-    if (it == map.grid.y_mm.end())
-      throw ReadError(mp + " line " + std::to_string(m.lines[r]) + ": y_mm = \"" + m.rows[r].at(1) +
-                      "\" is not a line of the grid: the file was damaged");
-    const std::size_t iy = static_cast<std::size_t>(it - map.grid.y_mm.begin());
-    if (map.line_done[iy])
-      throw ReadError(mp + " line " + std::to_string(m.lines[r]) + ": the grid line y_mm = " +
-                      m.rows[r][1] + " appears twice: the file was damaged");
-    for (std::size_t ix = 0; ix < nx; ++ix) {
-      const std::size_t row = r + ix, k = iy * nx + ix;
-      compare::PoseRecord p = table.read(m.rows[row], mp, m.lines[row]);
-      compare::PoseTiming pt = ttable.read(t.rows[row], tp, t.lines[row]);
-      if (p.x_mm != map.grid.x_mm[ix] || p.y_mm != y || t.number(row, 0) != p.x_mm ||
-          t.number(row, 1) != p.y_mm)
-        throw ReadError(mp + " line " + std::to_string(m.lines[row]) + ": the pose (" +
-                        m.rows[row][0] + ", " + m.rows[row][1] +
-                        ") mm is not the grid's next one, or " + tp +
-                        " disagrees: the files were damaged");
-      map.poses[k] = std::move(p);
-      map.timing[k] = pt;
+
+  RowsRead r;
+  r.end = {0, m.end(), t.end()};
+  std::vector<compare::PoseRecord> poses(nx);
+  std::vector<compare::PoseTiming> timing(nx);
+  for (std::size_t iy = 0; iy < ny; ++iy) {
+    const bool durable = iy < mf.checkpoint.lines;
+    try {
+      for (std::size_t ix = 0; ix < nx; ++ix) {
+        const bool got_m = m.next(mc), got_t = t.next(tc);
+        if (!got_m && !got_t && ix == 0) {
+          if (durable)
+            throw ReadError(mp + " ends after " + std::to_string(iy) + " grid lines where " +
+                            (dir / "summary.json").string() + " says " +
+                            std::to_string(mf.checkpoint.lines) +
+                            " were written: the file was cut");
+          return r;
+        }
+        if (!got_m || !got_t)
+          throw ReadError((got_m ? tp : mp) + " ends inside grid line " + std::to_string(iy + 1) +
+                          " (pose " + std::to_string(ix + 1) + " of " + std::to_string(nx) +
+                          "): the file was cut");
+        if (!m.terminated() || !t.terminated())
+          throw ReadError(
+              line_text(m.terminated() ? tp : mp, m.terminated() ? t.line() : m.line()) +
+              " is cut: the file was damaged");
+        compare::PoseRecord p = table.read(mc, mp, m.line());
+        const compare::PoseTiming pt = ttable.read(tc, tp, t.line());
+        if (p.x_mm != mf.grid.x_mm[ix] || p.y_mm != mf.grid.y_mm[iy])
+          throw ReadError(line_text(mp, m.line()) + ": the pose (" + mc[0] + ", " + mc[1] +
+                          ") mm is not the grid's pose " + std::to_string(iy * nx + ix + 1) + " (" +
+                          format_double(mf.grid.x_mm[ix]) + ", " + format_double(mf.grid.y_mm[iy]) +
+                          ") mm: the file was damaged");
+        if (parse_double(tc[0]) != p.x_mm || parse_double(tc[1]) != p.y_mm)
+          throw ReadError(line_text(tp, t.line()) + ": the pose (" + tc[0] + ", " + tc[1] +
+                          ") mm is not map.csv's (" + mc[0] + ", " + mc[1] +
+                          ") mm: the files were damaged");
+        poses[ix] = std::move(p);
+        timing[ix] = pt;
+      }
+    } catch (const ReadError& e) {
+      if (durable || !tolerant) throw;
+      r.dropped = e.what();
+      return r;
     }
-    map.line_done[iy] = 1;
+    if (iy + 1 == mf.checkpoint.lines &&
+        (m.end() != mf.checkpoint.map_bytes || t.end() != mf.checkpoint.timings_bytes))
+      throw ReadError(mp + " and " + tp +
+                      " are not the sizes their summary.json's checkpoint "
+                      "gives after " +
+                      std::to_string(iy + 1) + " grid lines: the files were edited");
+    sink(iy, poses, timing);
+    r.lines = iy + 1;
+    r.end = {r.lines, m.end(), t.end()};
   }
+  const bool more_m = m.next(mc), more_t = t.next(tc);
+  if (more_m || more_t)
+    throw ReadError((more_m ? mp : tp) + " holds rows past the grid's " + std::to_string(ny * nx) +
+                    " poses: the file was damaged");
+  return r;
+}
+
+MapFolder read_map_folder(const std::string& dir) {
+  MapManifest mf = read_map_manifest(dir);
+  MapFolder f;
+  compare::MapResult& map = f.map;
+  map.settings = mf.settings;
+  map.selection = mf.selection;
+  map.grid = mf.grid;
+  const std::size_t nx = map.grid.x_mm.size();
+  map.poses.assign(map.grid.size(), compare::PoseRecord{});
+  map.timing.assign(map.grid.size(), compare::PoseTiming{});
+  map.line_done.assign(map.grid.y_mm.size(), 0);
+  read_map_rows(dir, mf, false,
+                [&](std::size_t iy, const std::vector<compare::PoseRecord>& p,
+                    const std::vector<compare::PoseTiming>& t) {
+                  std::copy(p.begin(), p.end(), map.poses.begin() + static_cast<long>(iy * nx));
+                  std::copy(t.begin(), t.end(), map.timing.begin() + static_cast<long>(iy * nx));
+                  map.line_done[iy] = 1;
+                });
+  f.configuration_toml = std::move(mf.configuration_toml);
+  f.summary = std::move(mf.summary);
   return f;
 }
 

@@ -5,6 +5,7 @@
 #include <sys/utsname.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -12,6 +13,8 @@
 
 #include "compare/stats.hpp"
 #include "io/columns.hpp"
+#include "io/csv.hpp"
+#include "io/csv_reader.hpp"
 
 namespace stiffmap::io {
 namespace {
@@ -74,76 +77,112 @@ nlohmann::json selection_json(const compare::Selection& s) {
   return j;
 }
 
+MapStatistics::MapStatistics(const compare::Selection& s, int fe_modes, double L)
+    : selection_(s), table_(s, fe_modes, L) {
+  for (std::size_t c = 0; c < table_.columns().size(); ++c)
+    if (table_.columns()[c].kind == ColumnKind::Error) error_columns_.push_back(c);
+  errors_.resize(error_columns_.size());
+  max_at_mm_.resize(error_columns_.size());
+  for (auto& v : lo_) v[0] = v[1] = std::numeric_limits<double>::infinity();
+  for (auto& v : hi_) v[0] = v[1] = -std::numeric_limits<double>::infinity();
+}
+
+void MapStatistics::add(const compare::PoseRecord& p) {
+  const std::size_t k = poses_++;
+  reachable_ += p.reason == mechanism::Reason::Reachable;
+  ++reasons_[std::string(mechanism::to_key(p.reason))];
+  for (std::size_t e = 0; e < error_columns_.size(); ++e) {
+    compare::Accumulator& a = errors_[e];
+    a.add(table_.columns()[error_columns_[e]].get(p), k);
+    if (a.count && a.max_at == k) max_at_mm_[e] = {p.x_mm, p.y_mm};
+  }
+  for (int v = 0; v < 2; ++v) {
+    const auto& r = p.r[1][v];
+    if (!r.computed) continue;
+    const double x[2] = {static_cast<double>(r.dofs), static_cast<double>(r.elements)};
+    for (int i = 0; i < 2; ++i)
+      lo_[v][i] = std::min(lo_[v][i], x[i]), hi_[v][i] = std::max(hi_[v][i], x[i]);
+  }
+}
+
+nlohmann::json MapStatistics::json() const {
+  nlohmann::json s;
+  s["counts"] = {{"poses", poses_},
+                 {"reachable", reachable_},
+                 {"unreachable", poses_ - reachable_},
+                 {"by_reason", reasons_}};
+  nlohmann::json errors = nlohmann::json::object();
+  for (std::size_t e = 0; e < error_columns_.size(); ++e) {
+    const compare::Accumulator& a = errors_[e];
+    nlohmann::json j = {{"count", a.count}};
+    if (a.count) {
+      j["max_abs"] = a.max_abs;
+      j["max_signed"] = a.max_signed;
+      j["max_at_mm"] = {max_at_mm_[e][0], max_at_mm_[e][1]};
+      j["mean"] = a.mean();
+      j["rms"] = a.rms();
+    }
+    errors[table_.columns()[error_columns_[e]].name] = j;
+  }
+  s["errors"] = errors;
+  nlohmann::json size = nlohmann::json::object();
+  for (int v = 0; v < 2; ++v) {
+    if (!selection_.has(compare::ModelKind::Fe, static_cast<compare::Variant>(v))) continue;
+    if (!(hi_[v][0] >= lo_[v][0])) continue;
+    const std::string p = v == 0 ? "fe_passive_" : "fe_no_passive_";
+    size[p + "dofs"] = {{"min", lo_[v][0]}, {"max", hi_[v][0]}};
+    size[p + "elements"] = {{"min", lo_[v][1]}, {"max", hi_[v][1]}};
+  }
+  s["fe_size"] = size;
+  return s;
+}
+
+std::optional<nlohmann::json> timing_medians(const std::string& path, const TimingTable& table,
+                                             std::size_t rows, const std::function<bool()>& stop) {
+  const std::size_t columns = table.columns().size();
+  // Columns a pass: at most ~256 MB of numbers in memory, however long the map.
+  const std::size_t per_pass =
+      std::max<std::size_t>(1, (std::size_t{256} << 20) / (8 * std::max<std::size_t>(rows, 1)));
+  nlohmann::json t = nlohmann::json::object();
+  std::vector<std::string> cells;
+  for (std::size_t first = 0; first < columns; first += per_pass) {
+    const std::size_t last = std::min(columns, first + per_pass);
+    std::vector<std::vector<double>> values(last - first);
+    for (auto& v : values) v.reserve(rows);
+    CsvReader in(path);
+    if (!in.next(cells)) throw ReadError(path + " is empty: the file was damaged");
+    for (std::size_t r = 0; r < rows; ++r) {
+      if (r % 65536 == 0 && stop && stop()) return std::nullopt;
+      if (!in.next(cells) || cells.size() != columns + 2)
+        throw ReadError(path + " line " + std::to_string(in.line()) +
+                        ": a row is missing or cut: the file was damaged");
+      for (std::size_t c = first; c < last; ++c)
+        values[c - first].push_back(parse_double(cells[c + 2]));
+    }
+    for (std::size_t c = first; c < last; ++c)
+      t[table.columns()[c].name + "_median"] =
+          json_number(compare::median(std::move(values[c - first])));
+  }
+  return t;
+}
+
 nlohmann::json map_statistics(const compare::MapResult& map) {
   const std::size_t nx = map.grid.x_mm.size();
-  std::vector<const compare::PoseRecord*> poses;
-  std::vector<const compare::PoseTiming*> timing;
+  MapStatistics stats(map.selection, map.settings.fe.modes, map.error_length());
+  const TimingTable ttable(map.selection);
+  std::vector<std::vector<double>> timing(ttable.columns().size());
   for (std::size_t iy = 0; iy < map.line_done.size(); ++iy)
     if (map.line_done[iy])
       for (std::size_t ix = 0; ix < nx; ++ix) {
-        poses.push_back(&map.poses[iy * nx + ix]);
-        timing.push_back(&map.timing[iy * nx + ix]);
+        stats.add(map.poses[iy * nx + ix]);
+        for (std::size_t c = 0; c < timing.size(); ++c)
+          timing[c].push_back(ttable.columns()[c].get(map.timing[iy * nx + ix]));
       }
-
-  nlohmann::json s;
-  std::size_t reachable = 0;
-  std::map<std::string, std::size_t> reasons;
-  for (const auto* p : poses) {
-    reachable += p->reason == mechanism::Reason::Reachable;
-    ++reasons[std::string(mechanism::to_key(p->reason))];
-  }
-  s["counts"] = {{"poses", poses.size()},
-                 {"reachable", reachable},
-                 {"unreachable", poses.size() - reachable},
-                 {"by_reason", reasons}};
-
-  const MapTable table(map.selection, map.settings.fe.modes, map.error_length());
-  nlohmann::json errors = nlohmann::json::object();
-  for (const auto& c : table.columns()) {
-    if (c.kind != ColumnKind::Error) continue;
-    compare::Accumulator a;
-    for (std::size_t k = 0; k < poses.size(); ++k) a.add(c.get(*poses[k]), k);
-    nlohmann::json e = {{"count", a.count}};
-    if (a.count) {
-      e["max_abs"] = a.max_abs;
-      e["max_signed"] = a.max_signed;
-      e["max_at_mm"] = {poses[a.max_at]->x_mm, poses[a.max_at]->y_mm};
-      e["mean"] = a.mean();
-      e["rms"] = a.rms();
-    }
-    errors[c.name] = e;
-  }
-  s["errors"] = errors;
-
-  const TimingTable ttable(map.selection);
+  nlohmann::json s = stats.json();
   nlohmann::json t = nlohmann::json::object();
-  for (const auto& c : ttable.columns()) {
-    std::vector<double> v;
-    v.reserve(timing.size());
-    for (const auto* p : timing) v.push_back(c.get(*p));
-    t[c.name + "_median"] = json_number(compare::median(std::move(v)));
-  }
+  for (std::size_t c = 0; c < timing.size(); ++c)
+    t[ttable.columns()[c].name + "_median"] = json_number(compare::median(std::move(timing[c])));
   s["timing_us"] = t;
-
-  nlohmann::json size = nlohmann::json::object();
-  for (int v = 0; v < 2; ++v) {
-    if (!map.selection.has(compare::ModelKind::Fe, static_cast<compare::Variant>(v))) continue;
-    const std::string p = v == 0 ? "fe_passive_" : "fe_no_passive_";
-    double lo[2] = {std::numeric_limits<double>::infinity(),
-                    std::numeric_limits<double>::infinity()};
-    double hi[2] = {-lo[0], -lo[0]};
-    for (const auto* pose : poses) {
-      const auto& r = pose->r[1][v];
-      if (!r.computed) continue;
-      const double x[2] = {static_cast<double>(r.dofs), static_cast<double>(r.elements)};
-      for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], x[k]), hi[k] = std::max(hi[k], x[k]);
-    }
-    if (hi[0] >= lo[0]) {
-      size[p + "dofs"] = {{"min", lo[0]}, {"max", hi[0]}};
-      size[p + "elements"] = {{"min", lo[1]}, {"max", hi[1]}};
-    }
-  }
-  s["fe_size"] = size;
   return s;
 }
 

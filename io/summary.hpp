@@ -1,9 +1,17 @@
 #pragma once
 // The JSON summaries: the parts every job's summary.json shares, and the map's statistics.
+#include <array>
+#include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "compare/grid.hpp"
 #include "compare/map_result.hpp"
+#include "compare/stats.hpp"
+#include "io/columns.hpp"
 
 namespace stiffmap::io {
 
@@ -16,8 +24,36 @@ nlohmann::json environment(int threads);
 nlohmann::json grid_json(const compare::Grid& grid, const std::string& spec);
 nlohmann::json selection_json(const compare::Selection& selection);
 
-// counts, errors (statistics of every error column of map.csv over the poses where it exists),
-// timing_us (medians of every timings.csv column) and fe_size, from the poses of the lines done.
+// The statistics of summary.json, accumulated pose by pose in grid order, so that a map that
+// streams its rows keeps only these accumulators: counts, errors (of every error column of
+// map.csv, over the poses where it exists: exact count, mean, RMS, largest |value| and where)
+// and fe_size.
+class MapStatistics {
+ public:
+  MapStatistics(const compare::Selection& selection, int fe_modes, double error_length);
+  void add(const compare::PoseRecord& p);
+  std::size_t poses() const { return poses_; }
+  std::size_t reachable() const { return reachable_; }
+  nlohmann::json json() const;  // counts, errors, fe_size
+
+ private:
+  compare::Selection selection_;
+  MapTable table_;
+  std::vector<std::size_t> error_columns_;
+  std::vector<compare::Accumulator> errors_;
+  std::vector<std::array<double, 2>> max_at_mm_;
+  std::size_t poses_ = 0, reachable_ = 0;
+  std::map<std::string, std::size_t> reasons_;
+  double lo_[2][2], hi_[2][2];  // [variant][dofs, elements]
+};
+
+// Exact medians of every column of a timings.csv (`<name>_median`, null where a column has no
+// number), in a second pass over the file a few columns at a time, in bounded memory. Returns
+// nullopt when stop() asks to stop between blocks of rows. Throws ReadError.
+std::optional<nlohmann::json> timing_medians(const std::string& path, const TimingTable& table,
+                                             std::size_t rows, const std::function<bool()>& stop);
+
+// counts, errors, timing_us and fe_size of a map held in memory (the lines done).
 nlohmann::json map_statistics(const compare::MapResult& map);
 
 }  // namespace stiffmap::io

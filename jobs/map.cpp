@@ -2,14 +2,19 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <filesystem>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 
+#include "io/append_file.hpp"
 #include "io/columns.hpp"
 #include "io/csv.hpp"
 #include "io/files.hpp"
 #include "io/map_folder.hpp"
 #include "io/summary.hpp"
+#include "jobs/progress.hpp"
 #include "jobs/runner.hpp"
 #include "plots/map_figures.hpp"
 
@@ -18,34 +23,40 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-using compare::MapResult;
 using compare::PoseRecord;
-
-// The poses of an earlier run in `dir`, read back through the column tables, with their lines
-// marked done. Throws std::invalid_argument (another run's folder) or io::ReadError.
-void resume_from(const fs::path& dir, const std::string& config_toml, const MapOptions& o,
-                 MapResult& map) {
-  if (!fs::exists(dir / "summary.json"))
-    throw std::invalid_argument("--resume: " + (dir / "summary.json").string() +
-                                " does not exist; run without --resume first");
-  io::MapFolder f = io::read_map_folder(dir.string());
-  if (f.configuration_toml != config_toml)
-    throw std::invalid_argument("--resume: " + o.out_dir +
-                                " holds results of another configuration; use the same "
-                                "--config/--set, or another --out");
-  if (f.summary.value("grid", nlohmann::json{}) != io::grid_json(o.grid, o.grid_spec) ||
-      f.summary.value("selection", nlohmann::json{}) != io::selection_json(o.selection))
-    throw std::invalid_argument("--resume: " + o.out_dir +
-                                " holds results of another grid or model selection; use the "
-                                "same --region/--step/--grid/--model/--variant, or another --out");
-  map.poses = std::move(f.map.poses);
-  map.timing = std::move(f.map.timing);
-  map.line_done = std::move(f.map.line_done);
-}
+using compare::PoseTiming;
 
 struct Worker {
   compare::Evaluator evaluator;
 };
+
+// A grid line computed, waiting for the lines before it to be written.
+struct Line {
+  std::vector<PoseRecord> poses;
+  std::vector<PoseTiming> timing;
+  std::string csv, timing_csv;
+  std::optional<compare::Evaluator::FeShape> centre_shape;
+};
+
+// The earlier run's manifest in `dir`, checked against this run's options. Throws
+// std::invalid_argument (another run's folder) or io::ReadError.
+io::MapManifest resume_manifest(const fs::path& dir, const std::string& config_toml,
+                                const MapOptions& o) {
+  if (!fs::exists(dir / "summary.json"))
+    throw std::invalid_argument("--resume: " + (dir / "summary.json").string() +
+                                " does not exist; run without --resume first");
+  io::MapManifest m = io::read_map_manifest(dir.string());
+  if (m.configuration_toml != config_toml)
+    throw std::invalid_argument("--resume: " + o.out_dir +
+                                " holds results of another configuration; use the same "
+                                "--config/--set, or another --out");
+  if (m.summary.value("grid", nlohmann::json{}) != io::grid_json(o.grid, o.grid_spec) ||
+      m.summary.value("selection", nlohmann::json{}) != io::selection_json(o.selection))
+    throw std::invalid_argument("--resume: " + o.out_dir +
+                                " holds results of another grid or model selection; use the "
+                                "same --region/--step/--grid/--model/--variant, or another --out");
+  return m;
+}
 
 }  // namespace
 
@@ -57,88 +68,193 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
     throw std::invalid_argument("a grid of " + std::to_string(nx) + " x " + std::to_string(ny) +
                                 " poses has no area to draw maps on: give at least 2 points "
                                 "along x and y, or add --no-figures to map a line or a point");
+  const int threads = threads_for(o.threads);
   const fs::path dir(o.out_dir);
+  const fs::path map_path = dir / "map.csv", timing_path = dir / "timings.csv",
+                 summary_path = dir / "summary.json";
   const std::string config_toml = config.to_toml();
+  InterruptGuard guard;  // SIGINT/SIGTERM stop the final phase too, between its steps
 
   MapOutcome out;
-  MapResult& map = out.map;
+  compare::MapResult& map = out.map;
   map.settings = settings;
   map.selection = o.selection;
   map.grid = o.grid;
-  map.poses.assign(o.grid.size(), PoseRecord{});
-  map.timing.assign(o.grid.size(), compare::PoseTiming{});
+  if (o.keep_records) {
+    map.poses.assign(o.grid.size(), PoseRecord{});
+    map.timing.assign(o.grid.size(), PoseTiming{});
+  }
   map.line_done.assign(ny, 0);
   const io::MapTable table(o.selection, settings.fe.modes, map.error_length());
   const io::TimingTable ttable(o.selection);
-  if (o.resume) resume_from(dir, config_toml, o, map);
-  const int threads = threads_for(o.threads);
+  io::MapStatistics stats(o.selection, settings.fe.modes, map.error_length());
+  std::optional<plots::MapFields> fields;
+  if (o.figures) fields.emplace(settings, o.selection, o.grid);
+
+  std::size_t next_line = 0;  // lines before it are in the files (and in the statistics)
+  const auto absorb = [&](std::size_t iy, std::vector<PoseRecord>& poses,
+                          const std::vector<PoseTiming>& timing) {
+    for (std::size_t ix = 0; ix < nx; ++ix) {
+      const std::size_t k = iy * nx + ix;
+      stats.add(poses[ix]);
+      if (fields) fields->add(k, poses[ix]);
+      if (o.keep_records) {
+        map.poses[k] = std::move(poses[ix]);
+        map.timing[k] = timing[ix];
+      }
+    }
+    map.line_done[iy] = 1;
+    next_line = iy + 1;
+  };
+
+  // Every check that can fail runs before the folder is touched: a resumed folder is read and
+  // verified whole first.
+  io::Checkpoint keep;
+  if (o.resume) {
+    const io::MapManifest m = resume_manifest(dir, config_toml, o);
+    const io::RowsRead r = io::read_map_rows(
+        dir.string(), m, true,
+        [&](std::size_t iy, const std::vector<PoseRecord>& p, const std::vector<PoseTiming>& t) {
+          std::vector<PoseRecord> poses = p;
+          absorb(iy, poses, t);
+        });
+    keep = r.end;
+    out.recovered = r.dropped;
+  }
   io::make_output_dir(o.out_dir);
+
+  const auto manifest = [&](bool complete, std::uint64_t map_bytes, std::uint64_t timing_bytes) {
+    nlohmann::json s;
+    s["complete"] = complete;
+    s["grid"] = io::grid_json(o.grid, o.grid_spec);
+    s["selection"] = io::selection_json(o.selection);
+    s["configuration_toml"] = config_toml;
+    s["checkpoint"] = {
+        {"lines", next_line}, {"map_csv_bytes", map_bytes}, {"timings_csv_bytes", timing_bytes}};
+    return s;
+  };
+  // An earlier run's figures and summary would not match the files from here on.
+  for (const auto& f : plots::map_figure_files()) fs::remove(dir / f);
+  if (!o.resume) fs::remove(summary_path);
+  io::AppendFile map_file(map_path.string(), !o.resume, keep.map_bytes);
+  io::AppendFile timing_file(timing_path.string(), !o.resume, keep.timings_bytes);
+  if (!o.resume) {
+    map_file.append(table.header() + "\n");
+    timing_file.append(ttable.header() + "\n");
+  }
+  auto last_checkpoint = Clock::now();
+  const auto checkpoint = [&] {
+    map_file.sync();
+    timing_file.sync();
+    io::write_file_atomically(summary_path.string(),
+                              manifest(false, map_file.size(), timing_file.size()).dump(2) + "\n");
+    last_checkpoint = Clock::now();
+  };
+  checkpoint();
+
+  // Lines finish out of order on several threads; they are written in grid order, so the files
+  // are the same whatever the thread count, and a prefix of whole lines survives any stop.
+  std::mutex mutex;
+  std::condition_variable line_written;
+  std::map<std::size_t, Line> pending;
+  const std::size_t max_pending = 2 * static_cast<std::size_t>(threads) + 2;
+  const auto write_ready = [&] {
+    while (!pending.empty() && pending.begin()->first == next_line) {
+      Line& l = pending.begin()->second;
+      map_file.append(l.csv);
+      timing_file.append(l.timing_csv);
+      if (l.centre_shape) {
+        if (fields) fields->centre_shape = l.centre_shape;
+        map.centre_shape = std::move(l.centre_shape);
+      }
+      absorb(next_line, l.poses, l.timing);
+      pending.erase(pending.begin());
+    }
+    if (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() >=
+        o.checkpoint_seconds)
+      checkpoint();
+  };
 
   RunOptions ro;
   ro.threads = threads;
   ro.progress = o.progress;
   ro.what = "stiffmap map";
   ro.stop = o.stop;
-  const RunStats stats = run_units<Worker>(
+  const RunStats run = run_units<Worker>(
       ny, nx, map.line_done, ro, [&] { return Worker{compare::Evaluator(settings, o.selection)}; },
       [&](Worker& w, std::size_t iy, StepContext& step) {
+        Line l;
+        l.poses.resize(nx);
+        l.timing.resize(nx);
         bool previous_reachable = false;
         for (std::size_t ix = 0; ix < nx; ++ix) {
           if (!step.proceed()) return false;
-          const std::size_t k = iy * nx + ix;
           // Warm starts follow the grid line from its first pose, whatever the thread: the
           // results do not depend on the thread count or on where a run was interrupted.
-          map.poses[k] = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
-          map.timing[k] = compare::timing_of(map.poses[k]);
-          previous_reachable = map.poses[k].reason == mechanism::Reason::Reachable;
-          if (k == map.centre() && o.selection.fe && o.selection.passive)
-            map.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);
+          l.poses[ix] = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
+          l.timing[ix] = compare::timing_of(l.poses[ix]);
+          previous_reachable = l.poses[ix].reason == mechanism::Reason::Reachable;
+          if (iy * nx + ix == map.centre() && o.selection.fe && o.selection.passive)
+            l.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);
+          l.csv += table.row(l.poses[ix]);
+          l.csv += '\n';
+          l.timing_csv += ttable.row(l.poses[ix].x_mm, l.poses[ix].y_mm, l.timing[ix]);
+          l.timing_csv += '\n';
           step.stepped();
         }
+        std::unique_lock lock(mutex);
+        // Bounded memory: a thread far ahead of the next line to write waits for it.
+        while (iy != next_line && pending.size() >= max_pending) {
+          if (!step.proceed()) return false;
+          line_written.wait_for(lock, std::chrono::milliseconds(50));
+        }
+        pending.emplace(iy, std::move(l));
+        write_ready();
+        line_written.notify_all();
         return true;
       });
+  // Lines finished past one an interrupt cut are not written: the files hold whole lines from
+  // the first, which is what --resume continues from.
+  pending.clear();
+  std::fill(map.line_done.begin() + static_cast<long>(next_line), map.line_done.end(), 0);
+  checkpoint();
 
-  std::string csv = table.header() + "\n", tcsv = ttable.header() + "\n";
-  std::size_t lines_written = 0;
-  for (std::size_t iy = 0; iy < ny; ++iy) {
-    if (!map.line_done[iy]) continue;
-    for (std::size_t ix = 0; ix < nx; ++ix) {
-      const std::size_t k = iy * nx + ix;
-      csv += table.row(map.poses[k]) + "\n";
-      tcsv += ttable.row(map.poses[k].x_mm, map.poses[k].y_mm, map.timing[k]) + "\n";
-    }
-    ++lines_written;
-  }
   out.poses = o.grid.size();
-  out.poses_written = lines_written * nx;
-  out.poses_computed = stats.steps;
-  out.complete = lines_written == ny;
-  out.interrupted = stats.interrupted;
-  out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
-
-  nlohmann::json summary = io::map_statistics(map);
-  summary["complete"] = out.complete;
-  summary["grid"] = io::grid_json(o.grid, o.grid_spec);
-  summary["selection"] = io::selection_json(o.selection);
-  summary["configuration_toml"] = config_toml;
+  out.poses_written = next_line * nx;
+  out.poses_computed = run.steps;
+  out.complete = next_line == ny;
+  out.interrupted = run.interrupted;
+  nlohmann::json summary = manifest(out.complete, map_file.size(), timing_file.size());
+  summary.update(stats.json());
   summary["environment"] = io::environment(threads);
-  summary["run"] = {{"seconds", out.seconds},
-                    {"poses_computed", out.poses_computed},
-                    {"poses_written", out.poses_written}};
   summary["units"] = {
       {"errors",
        "relative: (lumped - fe) / |fe|; deflection components over the FE deflection "
        "size |(dx, dy, L5 dtheta)|"},
       {"timing_us", "microseconds per pose and variant, steady clock around the work alone"}};
-
-  io::write_file_atomically((dir / "map.csv").string(), csv);
-  io::write_file_atomically((dir / "timings.csv").string(), tcsv);
-  io::write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
-  if (out.complete && o.figures) {
-    out.figures = plots::write_map_figures(dir.string(), map, plots::FigureOptions{});
-  } else {
-    // Figures of an earlier run would not match these files.
-    for (const auto& f : plots::map_figure_files()) fs::remove(dir / f);
+  if (out.complete) {
+    // Exact medians from a second pass over timings.csv; a stop here leaves the manifest, and a
+    // --resume finishes the summary without computing a pose.
+    const auto medians = io::timing_medians(timing_path.string(), ttable, o.grid.size(),
+                                            [] { return InterruptGuard::requested(); });
+    if (!medians) {
+      out.complete = false;
+      out.interrupted = true;
+    } else {
+      summary["timing_us"] = *medians;
+    }
+  }
+  summary["complete"] = out.complete;
+  out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+  summary["run"] = {{"seconds", out.seconds},
+                    {"poses_computed", out.poses_computed},
+                    {"poses_written", out.poses_written}};
+  io::write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
+  if (out.complete && fields) {
+    plots::FigureOptions fo;
+    fo.stop = [] { return InterruptGuard::requested(); };
+    out.figures = plots::write_map_figures(dir.string(), *fields, fo);
+    out.figures_interrupted = InterruptGuard::requested();
   }
   out.summary = std::move(summary);
   return out;

@@ -1,7 +1,8 @@
 #pragma once
 // `stiffmap map`: every pose of a grid through the selected models and variants, on the grid
-// runner, into map.csv, timings.csv and summary.json (and the figures), resumable after an
-// interrupt.
+// runner, streamed into map.csv and timings.csv in grid order as lines finish, with a durable
+// checkpoint every few seconds in summary.json (the manifest), then summary.json's statistics
+// and the figures. Resumable after an interrupt, a kill or a power loss.
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -21,20 +22,26 @@ struct MapOptions {
   bool resume = false;
   bool progress = true;
   bool figures = true;
+  // Keep every record in MapOutcome::map (a study's metrics, tests); a map otherwise streams its
+  // rows to disk and holds only its statistics and the figures' fields.
+  bool keep_records = false;
+  double checkpoint_seconds = 2;  // flush and fsync the files, and update the manifest
   // Asked between poses, besides SIGINT/SIGTERM: true stops the run as an interrupt would.
   std::function<bool(std::size_t poses_done)> stop;
 };
 
 struct MapOutcome {
   bool complete = false;
-  bool interrupted = false;
-  std::size_t poses = 0;           // in the grid
-  std::size_t poses_written = 0;   // rows in map.csv
-  std::size_t poses_computed = 0;  // this run (the rest came from --resume)
+  bool interrupted = false;          // a stop or SIGINT/SIGTERM ended the run early
+  bool figures_interrupted = false;  // the map is complete, its figures were not all drawn
+  std::size_t poses = 0;             // in the grid
+  std::size_t poses_written = 0;     // rows in map.csv
+  std::size_t poses_computed = 0;    // this run (the rest came from --resume)
+  std::string recovered;             // what --resume dropped past the last checkpoint, if anything
   double seconds = 0;
   nlohmann::json summary;
   std::vector<std::string> figures;  // files written
-  compare::MapResult map;            // every record, typed
+  compare::MapResult map;            // every record, typed, with MapOptions::keep_records
 };
 
 // Throws std::invalid_argument for a --resume that does not match the folder's results, and

@@ -287,6 +287,7 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
     mo.out_dir = (dir / folder).string();
     mo.progress = o.progress;
     mo.figures = false;
+    mo.keep_records = true;
     if (o.stop) mo.stop = [&](std::size_t) { return o.stop(k); };
     const MapOutcome r = run_map(c, s, mo);
     if (!r.complete) {

@@ -26,19 +26,18 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using compare::ModelKind;
 using compare::PoseRecord;
 using compare::Variant;
-using Getter = std::function<double(const PoseRecord&)>;
 
 struct MapData {
-  const compare::MapResult& map;
+  const MapFields& f;
   const std::vector<double>& x_mm;
   const std::vector<double>& y_mm;
   const compare::Settings& settings;
   std::string load_text;  // "load at B: Fx = 0 N, ..."
 };
 
-MapData view(const compare::MapResult& map) {
-  MapData d{map, map.grid.x_mm, map.grid.y_mm, map.settings, ""};
-  const auto& m = map.settings.mech;
+MapData view(const MapFields& f) {
+  MapData d{f, f.grid().x_mm, f.grid().y_mm, f.settings(), ""};
+  const auto& m = f.settings().mech;
   char buf[160];
   std::snprintf(buf, sizeof buf, "load at B: Fx = %g N, Fy = %g N, Mz = %g N·m", m.load_fx,
                 m.load_fy, m.load_mz);
@@ -47,25 +46,7 @@ MapData view(const compare::MapResult& map) {
 }
 
 // A quantity that exists at one pose at least (an FE quantity of a lumped-only map does not).
-bool has(const MapData& d, const Getter& get) {
-  for (const auto& p : d.map.poses)
-    if (std::isfinite(get(p))) return true;
-  return false;
-}
-
-// A result value of a model and variant, NaN where it was not computed.
-Getter result(ModelKind m, Variant v, std::function<double(const compare::VariantResult&)> f) {
-  return [m, v, f](const PoseRecord& p) {
-    const auto& r = p.at(m, v);
-    return r.computed ? f(r) : kNaN;
-  };
-}
-
-Getter first_frequency(ModelKind m, Variant v) {
-  return result(m, v, [](const compare::VariantResult& r) {
-    return r.frequencies_hz.empty() ? kNaN : r.frequencies_hz[0];
-  });
-}
+bool has(const MapData& d, int id) { return d.f.has(id); }
 
 output::Rgb reason_color(mechanism::Reason r) {
   using R = mechanism::Reason;
@@ -94,12 +75,13 @@ output::Rgb reason_color(mechanism::Reason r) {
   return {0, 0, 0};
 }
 
-FieldGrid field(const MapData& d, const Getter& get, double scale) {
+FieldGrid field(const MapData& d, int id, double scale) {
   FieldGrid f;
   f.x_mm = d.x_mm;
   f.y_mm = d.y_mm;
-  f.values.resize(d.map.poses.size(), kNaN);
-  for (std::size_t k = 0; k < d.map.poses.size(); ++k) f.values[k] = get(d.map.poses[k]) * scale;
+  const std::vector<float>& v = d.f.values(id);
+  f.values.resize(v.size());
+  for (std::size_t k = 0; k < v.size(); ++k) f.values[k] = v[k] * scale;
   return f;
 }
 
@@ -156,9 +138,9 @@ const char* model_title(ModelKind m) {
 // The variants a map holds for a model, in panel order, with their titles.
 std::vector<std::pair<Variant, std::string>> variants_in(const MapData& d, ModelKind m) {
   std::vector<std::pair<Variant, std::string>> v;
-  if (has(d, first_frequency(m, Variant::Passive)))
+  if (has(d, field::result(m, Variant::Passive, 2)))
     v.emplace_back(Variant::Passive, "with passive chain");
-  if (has(d, first_frequency(m, Variant::NoPassive)))
+  if (has(d, field::result(m, Variant::NoPassive, 2)))
     v.emplace_back(Variant::NoPassive, "without passive chain");
   return v;
 }
@@ -179,10 +161,8 @@ void deflection_figure(const MapData& d, const FigureOptions& o, ModelKind model
   for (int c = 0; c < 2; ++c)
     for (const auto& [v, title] : vs) {
       const std::string q = c == 0 ? "δx" : "δy";
-      const auto get =
-          result(model, v, [c](const compare::VariantResult& r) { return r.deflection(c); });
-      f.panels.push_back(
-          heat(panel_letter(i++) + q + ", " + title, field(d, get, 1e6), q, "µm", scale));
+      f.panels.push_back(heat(panel_letter(i++) + q + ", " + title,
+                              field(d, field::result(model, v, c), 1e6), q, "µm", scale));
     }
   output::save_figure(f, path);
   written.push_back(path.string());
@@ -200,12 +180,12 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
   std::size_t i = 0;
   for (const auto& [v, title] : vs)
     f.panels.push_back(heat(panel_letter(i++) + "f₁, " + title,
-                            field(d, first_frequency(model, v), 1), "f₁", "Hz", scale));
+                            field(d, field::result(model, v, 2), 1), "f₁", "Hz", scale));
   output::save_figure(f, path);
   written.push_back(path.string());
 }
 
-void error_figure(const MapData& d, const FigureOptions& o, const std::vector<Getter>& cols,
+void error_figure(const MapData& d, const FigureOptions& o, const std::vector<int>& cols,
                   const std::vector<std::string>& titles, const std::string& quantity,
                   const std::string& title, const fs::path& path,
                   std::vector<std::string>& written) {
@@ -305,11 +285,11 @@ output::MechanismDrawing drawing(const mechanism::Joints& j) {
 // mode it is paired with (MAC on the platform coordinates).
 void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path,
                   std::vector<std::string>& written) {
-  const std::size_t centre = d.map.centre();
-  const double xc = d.map.grid.x(centre), yc = d.map.grid.y(centre);
+  const std::size_t centre = d.f.centre();
+  const double xc = d.f.grid().x(centre), yc = d.f.grid().y(centre);
   // The map keeps the centre pose's FE shape; a folder read back cannot, so solve it again.
-  PoseRecord p = d.map.poses[centre];
-  std::optional<compare::Evaluator::FeShape> shape = d.map.centre_shape;
+  PoseRecord p = d.f.centre_record().value_or(PoseRecord{});
+  std::optional<compare::Evaluator::FeShape> shape = d.f.centre_shape;
   if (!shape || !p.at(ModelKind::Lumped, Variant::Passive).computed) {
     compare::Evaluator ev(d.settings, compare::Selection{});
     p = ev.record(xc, yc);
@@ -408,42 +388,49 @@ std::vector<std::string> map_figure_files() {
 
 std::vector<std::string> write_map_figures(const std::string& dir, const compare::MapResult& map,
                                            const FigureOptions& o) {
-  const MapData d = view(map);
+  return write_map_figures(dir, fields_of(map), o);
+}
+
+std::vector<std::string> write_map_figures(const std::string& dir, const MapFields& fields,
+                                           const FigureOptions& o) {
+  const MapData d = view(fields);
   const fs::path p(dir);
-  const double L = map.error_length();
-  const auto defl = [L](Variant v, int c) -> Getter {
-    return [v, c, L](const PoseRecord& r) {
-      const auto e = compare::deflection_errors(r, v, L);
-      return c == 0 ? e.dx : e.dy;
-    };
-  };
-  const auto freq = [](Variant v, bool lowest) -> Getter {
-    return [v, lowest](const PoseRecord& r) {
-      return lowest ? compare::lowest_frequency_error(r, v) : compare::frequency_error(r, v, 0);
-    };
-  };
+  const auto defl = [](Variant v, int c) { return field::deflection_error(v, c); };
+  const auto freq = [](Variant v, bool lowest) { return field::frequency_error(v, lowest); };
   const Variant P = Variant::Passive, N = Variant::NoPassive;
   std::vector<std::string> written;
-  workspace_figure(d, o, p / "workspace.png", written);
-  deflection_figure(d, o, ModelKind::Lumped, p / "deflection_lumped.png", written);
-  frequency_figure(d, o, ModelKind::Lumped, p / "frequency_lumped.png", written);
-  deflection_figure(d, o, ModelKind::Fe, p / "deflection_fe.png", written);
-  frequency_figure(d, o, ModelKind::Fe, p / "frequency_fe.png", written);
-  error_figure(d, o, {defl(P, 0), defl(N, 0), defl(P, 1), defl(N, 1)},
-               {"(a) δx, with passive chain", "(b) δx, without passive chain",
-                "(c) δy, with passive chain", "(d) δy, without passive chain"},
-               "(lumped − FE) / |δ_FE|",
-               "Deflection error of the lumped model against finite elements",
-               p / "error_deflection.png", written);
-  error_figure(d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true)},
-               {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
-                "(b) f₁ vs its MAC-paired FE mode, without passive chain",
-                "(c) f₁ vs the lowest FE mode, with passive chain",
-                "(d) f₁ vs the lowest FE mode, without passive chain"},
-               "(lumped − FE) / FE", "First-frequency error of the lumped model",
-               p / "error_frequency.png", written);
-  if (o.modes && has(d, first_frequency(ModelKind::Fe, P)))
-    modes_figure(d, o, p / "modes.png", written);
+  const auto stop = [&] { return o.stop && o.stop(); };
+  const std::function<void()> steps[] = {
+      [&] { workspace_figure(d, o, p / "workspace.png", written); },
+      [&] { deflection_figure(d, o, ModelKind::Lumped, p / "deflection_lumped.png", written); },
+      [&] { frequency_figure(d, o, ModelKind::Lumped, p / "frequency_lumped.png", written); },
+      [&] { deflection_figure(d, o, ModelKind::Fe, p / "deflection_fe.png", written); },
+      [&] { frequency_figure(d, o, ModelKind::Fe, p / "frequency_fe.png", written); },
+      [&] {
+        error_figure(d, o, {defl(P, 0), defl(N, 0), defl(P, 1), defl(N, 1)},
+                     {"(a) δx, with passive chain", "(b) δx, without passive chain",
+                      "(c) δy, with passive chain", "(d) δy, without passive chain"},
+                     "(lumped − FE) / |δ_FE|",
+                     "Deflection error of the lumped model against finite elements",
+                     p / "error_deflection.png", written);
+      },
+      [&] {
+        error_figure(d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true)},
+                     {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
+                      "(b) f₁ vs its MAC-paired FE mode, without passive chain",
+                      "(c) f₁ vs the lowest FE mode, with passive chain",
+                      "(d) f₁ vs the lowest FE mode, without passive chain"},
+                     "(lumped − FE) / FE", "First-frequency error of the lumped model",
+                     p / "error_frequency.png", written);
+      },
+      [&] {
+        if (o.modes && has(d, field::result(ModelKind::Fe, P, 2)))
+          modes_figure(d, o, p / "modes.png", written);
+      }};
+  for (const auto& step : steps) {
+    if (stop()) return written;
+    step();
+  }
   // A figure of an earlier map in this folder (another selection) would not match this one.
   for (const auto& f : map_figure_files())
     if (std::none_of(written.begin(), written.end(),

@@ -1,12 +1,14 @@
 #pragma once
 // The figure set of a map, drawn from its typed records: `stiffmap map` calls this when it
 // finishes, `stiffmap render DIR` again on the records it reads back, with other sizes or ranges.
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "compare/map_result.hpp"
+#include "plots/map_fields.hpp"
 
 namespace stiffmap::plots {
 
@@ -17,10 +19,14 @@ struct FigureOptions {
   std::optional<std::pair<double, double>> frequency_range_hz;   // colour range, Hz
   std::optional<double> error_range_percent;                     // ± this, %
   bool modes = true;  // modes.png needs one FE evaluation at the centre pose
+  // Asked before each figure: true stops drawing (the figures written so far are returned).
+  std::function<bool()> stop;
 };
 
 // Writes into dir every figure the map's data allows, removes the other files of the set (an
 // earlier map's), and returns the files written.
+std::vector<std::string> write_map_figures(const std::string& dir, const MapFields& fields,
+                                           const FigureOptions& options);
 std::vector<std::string> write_map_figures(const std::string& dir, const compare::MapResult& map,
                                            const FigureOptions& options);
 

@@ -307,7 +307,9 @@ TEST(Map, ResumeAndReadBackRefuseDamagedFiles) {
 TEST(Map, FolderReadBackHoldsTheSameRecords) {
   const auto dir = scratch("readback");
   const Config config = Config::defaults();
-  const auto r = run_map(config, settings(config), small(dir));
+  MapOptions o = small(dir);
+  o.keep_records = true;
+  const auto r = run_map(config, settings(config), o);
   const MapFolder f = read_map_folder(dir.string());
   ASSERT_EQ(f.map.poses.size(), r.map.poses.size());
   EXPECT_TRUE(f.map.complete());

@@ -1,0 +1,72 @@
+#include "plots/map_fields.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "compare/errors.hpp"
+
+namespace stiffmap::plots {
+namespace {
+
+using compare::ModelKind;
+using compare::Variant;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+}  // namespace
+
+MapFields::MapFields(const compare::Settings& settings, const compare::Selection& s,
+                     const compare::Grid& grid)
+    : settings_(settings), grid_(grid) {
+  const std::size_t n = grid.size();
+  for (auto m : compare::kModels)
+    for (auto v : compare::kVariants)
+      if (s.has(m, v))
+        for (int q = 0; q < 3; ++q) values_[field::result(m, v, q)].assign(n, kNaNf);
+  if (s.lumped && s.fe)
+    for (auto v : compare::kVariants)
+      if (s.has(v)) {
+        for (int c = 0; c < 2; ++c) values_[field::deflection_error(v, c)].assign(n, kNaNf);
+        for (bool lowest : {false, true})
+          values_[field::frequency_error(v, lowest)].assign(n, kNaNf);
+      }
+}
+
+void MapFields::add(std::size_t k, const compare::PoseRecord& p) {
+  const double L = settings_.mech.link[5].length;
+  auto put = [&](int id, double v) {
+    if (values_[id].empty()) return;
+    values_[id][k] = static_cast<float>(v);
+    finite_[id] = finite_[id] || std::isfinite(v);
+  };
+  for (auto m : compare::kModels)
+    for (auto v : compare::kVariants) {
+      if (values_[field::result(m, v, 0)].empty()) continue;
+      const auto& r = p.at(m, v);
+      put(field::result(m, v, 0), r.computed ? r.deflection(0) : kNaN);
+      put(field::result(m, v, 1), r.computed ? r.deflection(1) : kNaN);
+      put(field::result(m, v, 2),
+          r.computed && !r.frequencies_hz.empty() ? r.frequencies_hz[0] : kNaN);
+    }
+  for (auto v : compare::kVariants) {
+    if (values_[field::deflection_error(v, 0)].empty()) continue;
+    const auto e = compare::deflection_errors(p, v, L);
+    put(field::deflection_error(v, 0), e.dx);
+    put(field::deflection_error(v, 1), e.dy);
+    put(field::frequency_error(v, false), compare::frequency_error(p, v, 0));
+    put(field::frequency_error(v, true), compare::lowest_frequency_error(p, v));
+  }
+  if (k == centre()) centre_record_ = p;
+}
+
+MapFields fields_of(const compare::MapResult& map) {
+  MapFields f(map.settings, map.selection, map.grid);
+  const std::size_t nx = map.grid.x_mm.size();
+  for (std::size_t iy = 0; iy < map.line_done.size(); ++iy)
+    if (map.line_done[iy])
+      for (std::size_t ix = 0; ix < nx; ++ix) f.add(iy * nx + ix, map.poses[iy * nx + ix]);
+  f.centre_shape = map.centre_shape;
+  return f;
+}
+
+}  // namespace stiffmap::plots
