@@ -53,6 +53,9 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
     o.selection = parse_selection(args.models, args.variants);
     (void)jobs::threads_for(args.threads);
+    if (!(args.checkpoint_s >= 0.01 && args.checkpoint_s <= 3600))
+      throw std::invalid_argument("--checkpoint " + std::to_string(args.checkpoint_s) +
+                                  ": seconds between checkpoints, from 0.01 to 3600");
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
     return kExitBadInput;
@@ -64,6 +67,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
   o.out_dir = args.out;
   o.resume = args.resume;
   o.figures = !args.no_figures;
+  o.checkpoint_seconds = args.checkpoint_s;
   jobs::MapOutcome r;
   try {
     r = jobs::run_map(config, settings, o);

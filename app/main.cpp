@@ -114,7 +114,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   map_cmd->add_option("--threads", map.threads, "worker threads (0 = all cores)")
       ->capture_default_str();
-  map_cmd->add_flag("--resume", map.resume, "continue an interrupted map in --out");
+  map_cmd->add_flag("--resume", map.resume,
+                    "continue an interrupted or killed map in --out (same options)");
+  map_cmd
+      ->add_option("--checkpoint", map.checkpoint_s,
+                   "seconds between checkpoints (files synced to disk, summary.json "
+                   "updated): what a kill or a power loss can cost, at most")
+      ->capture_default_str();
   map_cmd->add_flag("--no-figures", map.no_figures,
                     "write map.csv, timings.csv and summary.json only (timing runs)");
   app::ConvergeArgs converge;

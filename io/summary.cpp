@@ -138,11 +138,12 @@ nlohmann::json MapStatistics::json() const {
 }
 
 std::optional<nlohmann::json> timing_medians(const std::string& path, const TimingTable& table,
-                                             std::size_t rows, const std::function<bool()>& stop) {
+                                             std::size_t rows, const std::function<bool()>& stop,
+                                             std::size_t memory_bytes) {
   const std::size_t columns = table.columns().size();
-  // Columns a pass: at most ~256 MB of numbers in memory, however long the map.
+  // Columns a pass: at most memory_bytes of numbers in memory, however long the map.
   const std::size_t per_pass =
-      std::max<std::size_t>(1, (std::size_t{256} << 20) / (8 * std::max<std::size_t>(rows, 1)));
+      std::max<std::size_t>(1, memory_bytes / (8 * std::max<std::size_t>(rows, 1)));
   nlohmann::json t = nlohmann::json::object();
   std::vector<std::string> cells;
   for (std::size_t first = 0; first < columns; first += per_pass) {

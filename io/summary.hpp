@@ -51,7 +51,8 @@ class MapStatistics {
 // number), in a second pass over the file a few columns at a time, in bounded memory. Returns
 // nullopt when stop() asks to stop between blocks of rows. Throws ReadError.
 std::optional<nlohmann::json> timing_medians(const std::string& path, const TimingTable& table,
-                                             std::size_t rows, const std::function<bool()>& stop);
+                                             std::size_t rows, const std::function<bool()>& stop,
+                                             std::size_t memory_bytes = std::size_t{256} << 20);
 
 // counts, errors, timing_us and fe_size of a map held in memory (the lines done).
 nlohmann::json map_statistics(const compare::MapResult& map);

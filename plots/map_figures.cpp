@@ -33,10 +33,26 @@ struct MapData {
   const std::vector<double>& y_mm;
   const compare::Settings& settings;
   std::string load_text;  // "load at B: Fx = 0 N, ..."
+  // The grid indices drawn: all of them, unless the grid has more points along an axis than
+  // half the figure has pixels; then every stride-th (and the last), as a pixel cannot show more.
+  std::vector<std::size_t> ix, iy;
+  std::size_t stride = 1;
 };
 
-MapData view(const MapFields& f) {
-  MapData d{f, f.grid().x_mm, f.grid().y_mm, f.settings(), ""};
+std::vector<std::size_t> sampled(std::size_t n, std::size_t stride) {
+  std::vector<std::size_t> v;
+  for (std::size_t i = 0; i < n; i += stride) v.push_back(i);
+  if (v.back() != n - 1) v.push_back(n - 1);
+  return v;
+}
+
+MapData view(const MapFields& f, const FigureOptions& o) {
+  MapData d{f, f.grid().x_mm, f.grid().y_mm, f.settings(), "", {}, {}, 1};
+  const std::size_t cap_x = std::max(2, o.width / 2), cap_y = std::max(2, o.height / 2);
+  d.stride = std::max((d.x_mm.size() + cap_x - 1) / cap_x, (d.y_mm.size() + cap_y - 1) / cap_y);
+  d.stride = std::max<std::size_t>(1, d.stride);
+  d.ix = sampled(d.x_mm.size(), d.stride);
+  d.iy = sampled(d.y_mm.size(), d.stride);
   const auto& m = f.settings().mech;
   char buf[160];
   std::snprintf(buf, sizeof buf, "load at B: Fx = %g N, Fy = %g N, Mz = %g N·m", m.load_fx,
@@ -77,12 +93,20 @@ output::Rgb reason_color(mechanism::Reason r) {
 
 FieldGrid field(const MapData& d, int id, double scale) {
   FieldGrid f;
-  f.x_mm = d.x_mm;
-  f.y_mm = d.y_mm;
+  for (std::size_t i : d.ix) f.x_mm.push_back(d.x_mm[i]);
+  for (std::size_t j : d.iy) f.y_mm.push_back(d.y_mm[j]);
   const std::vector<float>& v = d.f.values(id);
-  f.values.resize(v.size());
-  for (std::size_t k = 0; k < v.size(); ++k) f.values[k] = v[k] * scale;
+  const std::size_t nx = d.x_mm.size();
+  f.values.reserve(d.ix.size() * d.iy.size());
+  for (std::size_t j : d.iy)
+    for (std::size_t i : d.ix) f.values.push_back(v[j * nx + i] * scale);
   return f;
+}
+
+// Says so in a figure's title when not every pose is drawn.
+std::string sampling_note(const MapData& d) {
+  if (d.stride == 1) return "";
+  return " [1 in " + std::to_string(d.stride) + " grid points drawn along x and y]";
 }
 
 output::ColorScale magnitude_scale(const FigureOptions& o,
@@ -152,9 +176,10 @@ void deflection_figure(const MapData& d, const FigureOptions& o, ModelKind model
                        const fs::path& path, std::vector<std::string>& written) {
   const auto vs = variants_in(d, model);
   if (vs.empty()) return;
-  auto f =
-      figure(o, std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")",
-             static_cast<int>(vs.size()));
+  auto f = figure(o,
+                  std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")" +
+                      sampling_note(d),
+                  static_cast<int>(vs.size()));
   f.height = o.height * 3 / 4;
   const auto scale = magnitude_scale(o, o.deflection_range_um);
   std::size_t i = 0;
@@ -173,8 +198,9 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
                       const fs::path& path, std::vector<std::string>& written) {
   const auto vs = variants_in(d, model);
   if (vs.empty()) return;
-  auto f = figure(o, std::string("First natural frequency, ") + model_title(model),
-                  static_cast<int>(vs.size()));
+  auto f =
+      figure(o, std::string("First natural frequency, ") + model_title(model) + sampling_note(d),
+             static_cast<int>(vs.size()));
   f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
   std::size_t i = 0;
@@ -201,7 +227,7 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<in
   for (auto& f : fields) ptrs.push_back(&f);
   const auto [factor, unit] = error_unit(ptrs);
   // Below 1e-4 the difference is round-off (the static identity of MODEL.md): say so.
-  auto fig = figure(o, unit == "%" ? title : title + " (round-off level)", 2);
+  auto fig = figure(o, (unit == "%" ? title : title + " (round-off level)") + sampling_note(d), 2);
   fig.height = fields.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
@@ -393,7 +419,7 @@ std::vector<std::string> write_map_figures(const std::string& dir, const compare
 
 std::vector<std::string> write_map_figures(const std::string& dir, const MapFields& fields,
                                            const FigureOptions& o) {
-  const MapData d = view(fields);
+  const MapData d = view(fields, o);
   const fs::path p(dir);
   const auto defl = [](Variant v, int c) { return field::deflection_error(v, c); };
   const auto freq = [](Variant v, bool lowest) { return field::frequency_error(v, lowest); };
