@@ -370,3 +370,125 @@ TEST(Map, AnOutputPathThatIsNoFolderIsRefusedBeforeComputing) {
   EXPECT_EQ(read_file(file.string()), "x");
   fs::remove(file);
 }
+
+namespace {
+
+// Byte offset just past the first `rows` rows (after the header) of a CSV text.
+std::size_t offset_after_rows(const std::string& text, std::size_t rows) {
+  std::size_t pos = text.find('\n') + 1;
+  for (std::size_t r = 0; r < rows; ++r) pos = text.find('\n', pos) + 1;
+  return pos;
+}
+
+// The folder a crash would leave: the manifest of a checkpoint after `lines` grid lines, and the
+// files holding `map_bytes` and `timing_bytes` of the complete run's.
+void leave_crashed(const fs::path& dir, const std::string& map_csv, const std::string& timings,
+                   std::size_t nx, std::size_t lines, std::size_t map_bytes,
+                   std::size_t timing_bytes) {
+  auto s = nlohmann::json::parse(read_file((dir / "summary.json").string()));
+  nlohmann::json m;
+  for (const char* k : {"grid", "selection", "configuration_toml"}) m[k] = s[k];
+  m["complete"] = false;
+  m["checkpoint"] = {{"lines", lines},
+                     {"map_csv_bytes", offset_after_rows(map_csv, lines * nx)},
+                     {"timings_csv_bytes", offset_after_rows(timings, lines * nx)}};
+  write_file_atomically((dir / "summary.json").string(), m.dump(2));
+  write_file_atomically((dir / "map.csv").string(), map_csv.substr(0, map_bytes));
+  write_file_atomically((dir / "timings.csv").string(), timings.substr(0, timing_bytes));
+}
+
+}  // namespace
+
+// What a kill or a power loss leaves past the last checkpoint (a row cut mid-line, rows of one
+// file and not the other, a partial grid line) is dropped by --resume, which then computes those
+// poses again: the result is byte-identical to an uninterrupted run.
+TEST(Map, ResumeRecoversFromATornTailPastTheCheckpoint) {
+  const auto dir = scratch("torn");
+  MapOptions o = small(dir);
+  const Config config = Config::defaults();
+  run_map(config, settings(config), o);
+  const std::string map_csv = read_file((dir / "map.csv").string());
+  const std::string timings = read_file((dir / "timings.csv").string());
+  const std::size_t nx = o.grid.x_mm.size(), ny = o.grid.y_mm.size();
+  struct Case {
+    std::string what;
+    std::size_t lines, map_bytes, timing_bytes;
+  };
+  const std::vector<Case> cases = {
+      {"row cut mid-line", 2, offset_after_rows(map_csv, 3 * nx + 2) - 9,
+       offset_after_rows(timings, 3 * nx + 2)},
+      {"map.csv ahead of timings.csv", 1, offset_after_rows(map_csv, 3 * nx),
+       offset_after_rows(timings, 2 * nx + 1)},
+      {"partial grid line", 0, offset_after_rows(map_csv, nx + 3),
+       offset_after_rows(timings, nx + 3)},
+      {"checkpoint at the end, nothing torn", 2, offset_after_rows(map_csv, 2 * nx),
+       offset_after_rows(timings, 2 * nx)},
+      {"crash before the final summary", ny, map_csv.size(), timings.size()},
+  };
+  o.resume = true;
+  for (const auto& c : cases) {
+    leave_crashed(dir, map_csv, timings, nx, c.lines, c.map_bytes, c.timing_bytes);
+    const auto r = run_map(config, settings(config), o);
+    EXPECT_TRUE(r.complete) << c.what;
+    EXPECT_EQ(read_file((dir / "map.csv").string()), map_csv) << c.what;
+    EXPECT_EQ(parse_csv(read_file((dir / "timings.csv").string())).rows.size(), o.grid.size())
+        << c.what;
+    const bool torn = c.what != "checkpoint at the end, nothing torn" &&
+                      c.what != "crash before the final summary";
+    EXPECT_EQ(!r.recovered.empty(), torn) << c.what << ": " << r.recovered;
+    if (c.lines == ny) {
+      EXPECT_EQ(r.poses_computed, 0u) << "nothing left to compute";
+    }
+    const auto s = nlohmann::json::parse(read_file((dir / "summary.json").string()));
+    EXPECT_TRUE(s["complete"].get<bool>()) << c.what;
+    EXPECT_EQ(s["counts"]["poses"].get<std::size_t>(), o.grid.size()) << c.what;
+  }
+}
+
+// Inside the checkpoint the files were synced: damage there is not a crash's, and is refused.
+TEST(Map, ResumeRefusesDamageInsideTheCheckpoint) {
+  const auto dir = scratch("inside");
+  MapOptions o = small(dir);
+  const Config config = Config::defaults();
+  run_map(config, settings(config), o);
+  const std::string map_csv = read_file((dir / "map.csv").string());
+  const std::string timings = read_file((dir / "timings.csv").string());
+  const std::size_t nx = o.grid.x_mm.size();
+  o.resume = true;
+  // Files shorter than the checkpoint, and a row cut inside it.
+  leave_crashed(dir, map_csv, timings, nx, 3, offset_after_rows(map_csv, 2 * nx), timings.size());
+  EXPECT_THROW(run_map(config, settings(config), o), ReadError);
+  leave_crashed(dir, map_csv, timings, nx, 3, offset_after_rows(map_csv, nx + 2) - 4,
+                timings.size());
+  EXPECT_THROW(run_map(config, settings(config), o), ReadError);
+  EXPECT_EQ(read_file((dir / "map.csv").string()).size(), offset_after_rows(map_csv, nx + 2) - 4)
+      << "a refused folder is not rewritten";
+}
+
+// Each checkpoint leaves a manifest that a resume can continue from: the lines it names are in
+// the files, synced, at the sizes it gives.
+TEST(Map, CheckpointsNameWhatTheFilesHold) {
+  const auto dir = scratch("checkpoints");
+  MapOptions o = small(dir);
+  o.checkpoint_seconds = 0;  // one a grid line
+  const std::size_t nx = o.grid.x_mm.size();
+  std::vector<nlohmann::json> seen;
+  o.stop = [&](std::size_t done) {
+    if (done % nx == 0 && fs::exists(dir / "summary.json"))
+      seen.push_back(nlohmann::json::parse(read_file((dir / "summary.json").string())));
+    return false;
+  };
+  const Config config = Config::defaults();
+  run_map(config, settings(config), o);
+  const std::string map_csv = read_file((dir / "map.csv").string());
+  std::size_t grew = 0, last = 0;
+  for (const auto& s : seen) {
+    if (s["complete"].get<bool>()) continue;
+    const std::size_t lines = s["checkpoint"]["lines"].get<std::size_t>();
+    EXPECT_EQ(s["checkpoint"]["map_csv_bytes"].get<std::size_t>(),
+              offset_after_rows(map_csv, lines * nx));
+    grew += lines > last;
+    last = lines;
+  }
+  EXPECT_GE(grew, o.grid.y_mm.size() - 1) << "a checkpoint after each grid line";
+}
