@@ -52,6 +52,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
   try {
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
     o.selection = parse_selection(args.models, args.variants);
+    o.selection.fe_error = o.selection.fe && !args.no_fe_error;
     (void)jobs::threads_for(args.threads);
     if (!(args.checkpoint_s >= 0.01 && args.checkpoint_s <= 3600))
       throw std::invalid_argument("--checkpoint " + std::to_string(args.checkpoint_s) +

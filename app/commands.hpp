@@ -28,6 +28,7 @@ struct MapArgs {
   int threads = 0;  // 0 = all cores
   bool resume = false;
   bool no_figures = false;
+  bool no_fe_error = false;
   double checkpoint_s = 2;
 };
 

@@ -121,6 +121,9 @@ int main(int argc, char** argv) {
                    "seconds between checkpoints (files synced to disk, summary.json "
                    "updated): what a kill or a power loss can cost, at most")
       ->capture_default_str();
+  map_cmd->add_flag("--no-fe-error", map.no_fe_error,
+                    "skip the FE's discretisation-error estimate (a second FE solve on the half "
+                    "mesh, n/2 elements a link)");
   map_cmd->add_flag("--no-figures", map.no_figures,
                     "write map.csv, timings.csv and summary.json only (timing runs)");
   app::ConvergeArgs converge;

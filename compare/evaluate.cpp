@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "compare/fe_error.hpp"
 #include "compare/pairing.hpp"
 #include "lumped/model.hpp"
 #include "mechanism/kinematics.hpp"
@@ -61,7 +62,9 @@ struct Evaluator::Impl {
         selection(sel),
         lumped(s.mech, s.lumped),
         consistent(s.mech, lumped::Options{lumped::PassiveInertia::Consistent}),
-        fe(s.mech, s.fe) {}
+        fe(s.mech, s.fe),
+        has_half(sel.fe && sel.fe_error && half_mesh(s.fe, half_options)),
+        fe_half(s.mech, half_options) {}
 
   Settings settings;
   Selection selection;
@@ -73,7 +76,34 @@ struct Evaluator::Impl {
   mesh::Model fe;
   mesh::Data fe_data;
   Pairing pairing;
+  mesh::Options half_options;
+  bool has_half;
+  mesh::Model fe_half;  // n/2 elements a link, for the discretisation error
+  mesh::Data fe_half_data;
 };
+
+namespace {
+
+// The estimate of the FE's discretisation error at this pose from the half mesh's solve.
+void estimate_error(const mesh::Result& fine, const mesh::Result& coarse, int order, double L5,
+                    VariantResult& out) {
+  const std::size_t k = fine.frequencies_hz.size();
+  out.frequency_disc_rel.assign(k, std::numeric_limits<double>::quiet_NaN());
+  out.deflection_disc_rel = std::numeric_limits<double>::quiet_NaN();
+  if (!coarse.status.ok()) return;
+  const auto match = match_modes(fine.member_energy, fine.frequencies_hz, coarse.member_energy,
+                                 coarse.frequencies_hz);
+  for (std::size_t j = 0; j < k; ++j)
+    if (match[j] >= 0)
+      out.frequency_disc_rel[j] =
+          richardson_rel(fine.frequencies_hz[j], coarse.frequencies_hz[match[j]], order);
+  const auto size = [L5](const Eigen::Vector3d& d) {
+    return Eigen::Vector3d(d(0), d(1), L5 * d(2)).norm();
+  };
+  out.deflection_disc_rel = richardson_rel(size(fine.deflection), size(coarse.deflection), order);
+}
+
+}  // namespace
 
 Evaluator::Evaluator(const Settings& settings, Selection selection)
     : impl_(std::make_unique<Impl>(settings, selection)) {}
@@ -127,6 +157,14 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
       const fem::Status st = mesh::evaluate(m.fe, m.fe_data, md, mv);
       if (st.ok()) pair(m.lumped_data, cons, mv, m.fe_data.result(mv).platform_modes, m.pairing);
       copy_fe(m.fe_data.result(mv), m.pairing, out.r[1][v]);
+      if (st.ok() && m.has_half) {
+        const auto t = Clock::now();
+        if (!warm) m.fe_half_data.mesh(mv).clear_warm_start();
+        (void)mesh::evaluate(m.fe_half, m.fe_half_data, md, mv);  // its status is in the result
+        estimate_error(m.fe_data.result(mv), m.fe_half_data.result(mv),
+                       frequency_order(m.settings.fe), m.settings.mech.link[5].length, out.r[1][v]);
+        out.r[1][v].disc_seconds = seconds_since(t);
+      }
     }
   }
   return out;

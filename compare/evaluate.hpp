@@ -3,6 +3,7 @@
 // report, the map and the studies share.
 #include <Eigen/Core>
 #include <array>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,6 +31,8 @@ inline constexpr Variant kVariants[] = {Variant::Passive, Variant::NoPassive};
 struct Selection {
   bool lumped = true, fe = true;
   bool passive = true, no_passive = true;
+  // The FE solved again on the half mesh for its discretisation error (compare/fe_error.hpp).
+  bool fe_error = false;
 
   bool has(ModelKind m) const { return m == ModelKind::Lumped ? lumped : fe; }
   bool has(Variant v) const { return v == Variant::Passive ? passive : no_passive; }
@@ -52,6 +55,12 @@ struct VariantResult {
   // member's elements, rows in mesh::Member order, the last the point masses (the rigid
   // platform); each column sums to 1 (mesh::Result::member_energy).
   Eigen::MatrixXd member_energy;
+  // FE with Selection::fe_error: the estimated relative discretisation error of each mode's
+  // frequency (NaN where the half mesh has no counterpart) and of |(dx, dy, L5 dtheta)|, and the
+  // cost of the half-mesh solve.
+  std::vector<double> frequency_disc_rel;
+  double deflection_disc_rel = std::numeric_limits<double>::quiet_NaN();
+  double disc_seconds = 0;
   int dofs = 0;
   int elements = 0;
   double k7 = 0;  // lumped passive only, N m/rad

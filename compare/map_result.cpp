@@ -20,6 +20,7 @@ PoseTiming timing_of(const PoseRecord& p) {
     const double s[5] = {f.stages.mesh, f.stages.assemble, f.stages.factor, f.stages.statics,
                          f.stages.eigen};
     for (int k = 0; k < 5; ++k) t.stage_us[v][k] = ok ? s[k] * 1e6 : kNaN;
+    t.disc_us[v] = ok ? f.disc_seconds * 1e6 : kNaN;
   }
   return t;
 }

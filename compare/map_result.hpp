@@ -16,6 +16,7 @@ struct PoseTiming {
   double lumped_us[2] = {0, 0};  // [variant]
   double fe_us[2] = {0, 0};
   double stage_us[2][5] = {};  // [variant][mesh, assemble, factor, static, eigen]
+  double disc_us[2] = {0, 0};  // the half-mesh solve of the discretisation error
 };
 
 PoseTiming timing_of(const PoseRecord& p);

@@ -131,6 +131,34 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
       [=](PoseRecord& r, double x) { R(r).elements = std::isnan(x) ? 0 : static_cast<int>(x); }));
 }
 
+// The FE's estimated discretisation error (Selection::fe_error), per mode and for the deflection.
+void disc_columns(std::vector<Col>& c, Variant v, int fe_modes) {
+  const std::string p = std::string("fe_") + compare::name(v) + "_";
+  const int vi = static_cast<int>(v);
+  const auto R = [vi](PoseRecord& r) -> VariantResult& { return r.r[1][vi]; };
+  const auto C = [vi](const PoseRecord& r) -> const VariantResult& { return r.r[1][vi]; };
+  for (int i = 0; i < fe_modes; ++i) {
+    Col col = value(
+        p + "f" + std::to_string(i + 1) + "_disc_rel", "1",
+        [=](const PoseRecord& r) {
+          const auto& e = C(r).frequency_disc_rel;
+          return C(r).computed && i < static_cast<int>(e.size()) ? e[i] : kNaN;
+        },
+        [=](PoseRecord& r, double x) {
+          grow(R(r).frequency_disc_rel, static_cast<std::size_t>(i) + 1, kNaN);
+          R(r).frequency_disc_rel[i] = x;
+        });
+    col.kind = ColumnKind::Estimate;
+    c.push_back(std::move(col));
+  }
+  Col d = value(
+      p + "deflection_disc_rel", "1",
+      [=](const PoseRecord& r) { return C(r).computed ? C(r).deflection_disc_rel : kNaN; },
+      [=](PoseRecord& r, double x) { R(r).deflection_disc_rel = x; });
+  d.kind = ColumnKind::Estimate;
+  c.push_back(std::move(d));
+}
+
 void error_columns(std::vector<Col>& c, Variant v, double L) {
   const std::string p = std::string("err_") + compare::name(v) + "_";
   const int n = compare::pose_dofs(v);
@@ -250,7 +278,10 @@ MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : select
   c.push_back(reason);
   for (auto m : kModels)
     for (auto v : kVariants)
-      if (s.has(m, v)) result_columns(c, m, v, fe_modes);
+      if (s.has(m, v)) {
+        result_columns(c, m, v, fe_modes);
+        if (m == ModelKind::Fe && s.fe_error) disc_columns(c, v, fe_modes);
+      }
   if (s.lumped && s.fe)
     for (auto v : kVariants)
       if (s.has(v)) error_columns(c, v, L);
@@ -333,6 +364,8 @@ TimingTable::TimingTable(const compare::Selection& s) {
       for (int k = 0; k < 5; ++k)
         t("fe_" + vn + "_" + kStages[k] + "_us",
           [vi, k](PoseTiming& p) -> double& { return p.stage_us[vi][k]; });
+      if (s.fe_error)
+        t("fe_" + vn + "_disc_us", [vi](PoseTiming& p) -> double& { return p.disc_us[vi]; });
     }
   }
 }

@@ -19,12 +19,13 @@ struct ReadError : std::runtime_error {
 };
 
 enum class ColumnKind {
-  Value,    // stored in the record: written and read back
-  Derived,  // computed from the values: written, recomputed and checked on read
-  Error,    // a Derived lumped-vs-FE error, which summary.json summarizes
-  Timing,   // a Value that summary.json reports the median of
-  Size,     // a Value that summary.json reports the range of
-  Text,     // reason, note
+  Value,     // stored in the record: written and read back
+  Derived,   // computed from the values: written, recomputed and checked on read
+  Error,     // a Derived lumped-vs-FE error, which summary.json summarizes
+  Timing,    // a Value that summary.json reports the median of
+  Size,      // a Value that summary.json reports the range of
+  Estimate,  // a Value, the FE's own estimated error, that summary.json summarizes
+  Text,      // reason, note
 };
 
 template <class Record>

@@ -25,6 +25,7 @@ compare::Selection selection_of(const nlohmann::json& j, const std::string& file
     else
       throw ReadError(file + ": selection.models holds " + m.dump());
   }
+  s.fe_error = j.value("fe_error", false);
   for (const auto& v : j.at("variants")) {
     if (v == "passive")
       s.passive = true;

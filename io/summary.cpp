@@ -72,6 +72,7 @@ nlohmann::json selection_json(const compare::Selection& s) {
   j["variants"] = nlohmann::json::array();
   if (s.lumped) j["models"].push_back("lumped");
   if (s.fe) j["models"].push_back("fe");
+  j["fe_error"] = s.fe && s.fe_error;
   if (s.passive) j["variants"].push_back("passive");
   if (s.no_passive) j["variants"].push_back("no_passive");
   return j;
@@ -80,7 +81,9 @@ nlohmann::json selection_json(const compare::Selection& s) {
 MapStatistics::MapStatistics(const compare::Selection& s, int fe_modes, double L)
     : selection_(s), table_(s, fe_modes, L) {
   for (std::size_t c = 0; c < table_.columns().size(); ++c)
-    if (table_.columns()[c].kind == ColumnKind::Error) error_columns_.push_back(c);
+    if (table_.columns()[c].kind == ColumnKind::Error ||
+        table_.columns()[c].kind == ColumnKind::Estimate)
+      error_columns_.push_back(c);
   errors_.resize(error_columns_.size());
   max_at_mm_.resize(error_columns_.size());
   for (auto& v : lo_) v[0] = v[1] = std::numeric_limits<double>::infinity();
@@ -111,7 +114,7 @@ nlohmann::json MapStatistics::json() const {
                  {"reachable", reachable_},
                  {"unreachable", poses_ - reachable_},
                  {"by_reason", reasons_}};
-  nlohmann::json errors = nlohmann::json::object();
+  nlohmann::json errors = nlohmann::json::object(), disc = nlohmann::json::object();
   for (std::size_t e = 0; e < error_columns_.size(); ++e) {
     const compare::Accumulator& a = errors_[e];
     nlohmann::json j = {{"count", a.count}};
@@ -122,9 +125,11 @@ nlohmann::json MapStatistics::json() const {
       j["mean"] = a.mean();
       j["rms"] = a.rms();
     }
-    errors[table_.columns()[error_columns_[e]].name] = j;
+    const auto& c = table_.columns()[error_columns_[e]];
+    (c.kind == ColumnKind::Error ? errors : disc)[c.name] = j;
   }
   s["errors"] = errors;
+  if (selection_.fe && selection_.fe_error) s["fe_discretisation"] = disc;
   nlohmann::json size = nlohmann::json::object();
   for (int v = 0; v < 2; ++v) {
     if (!selection_.has(compare::ModelKind::Fe, static_cast<compare::Variant>(v))) continue;

@@ -26,8 +26,8 @@ nlohmann::json selection_json(const compare::Selection& selection);
 
 // The statistics of summary.json, accumulated pose by pose in grid order, so that a map that
 // streams its rows keeps only these accumulators: counts, errors (of every error column of
-// map.csv, over the poses where it exists: exact count, mean, RMS, largest |value| and where)
-// and fe_size.
+// map.csv, over the poses where it exists: exact count, mean, RMS, largest |value| and where),
+// fe_discretisation (the same of the FE's estimated error columns) and fe_size.
 class MapStatistics {
  public:
   MapStatistics(const compare::Selection& selection, int fe_modes, double error_length);

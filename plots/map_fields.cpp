@@ -23,6 +23,10 @@ MapFields::MapFields(const compare::Settings& settings, const compare::Selection
     for (auto v : compare::kVariants)
       if (s.has(m, v))
         for (int q = 0; q < 3; ++q) values_[field::result(m, v, q)].assign(n, kNaNf);
+  if (s.fe && s.fe_error)
+    for (auto v : compare::kVariants)
+      if (s.has(v))
+        for (int j = 0; j < 2; ++j) values_[field::fe_error(v, j)].assign(n, kNaNf);
   if (s.lumped && s.fe)
     for (auto v : compare::kVariants)
       if (s.has(v)) {
@@ -55,6 +59,14 @@ void MapFields::add(std::size_t k, const compare::PoseRecord& p) {
     put(field::deflection_error(v, 1), e.dy);
     put(field::frequency_error(v, false), compare::frequency_error(p, v, 0));
     put(field::frequency_error(v, true), compare::lowest_frequency_error(p, v));
+  }
+  for (auto v : compare::kVariants) {
+    if (values_[field::fe_error(v, 0)].empty()) continue;
+    const auto& r = p.at(ModelKind::Fe, v);
+    for (int j = 0; j < 2; ++j)
+      put(field::fe_error(v, j), r.computed && j < static_cast<int>(r.frequency_disc_rel.size())
+                                     ? r.frequency_disc_rel[j]
+                                     : kNaN);
   }
   if (k == centre()) centre_record_ = p;
 }

@@ -408,8 +408,9 @@ void modes_figure(const MapData& d, const FigureOptions& o, const fs::path& path
 }  // namespace
 
 std::vector<std::string> map_figure_files() {
-  return {"workspace.png",    "deflection_lumped.png", "frequency_lumped.png", "deflection_fe.png",
-          "frequency_fe.png", "error_deflection.png",  "error_frequency.png",  "modes.png"};
+  return {"workspace.png",       "deflection_lumped.png", "frequency_lumped.png",
+          "deflection_fe.png",   "frequency_fe.png",      "error_deflection.png",
+          "error_frequency.png", "error_fe.png",          "modes.png"};
 }
 
 std::vector<std::string> write_map_figures(const std::string& dir, const compare::MapResult& map,
@@ -448,6 +449,17 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
                       "(d) f₁ vs the lowest FE mode, without passive chain"},
                      "(lumped − FE) / FE", "First-frequency error of the lumped model",
                      p / "error_frequency.png", written);
+      },
+      [&] {
+        error_figure(d, o,
+                     {field::fe_error(P, 0), field::fe_error(N, 0), field::fe_error(P, 1),
+                      field::fe_error(N, 1)},
+                     {"(a) FE mode 1, with passive chain", "(b) FE mode 1, without passive chain",
+                      "(c) FE mode 2, with passive chain", "(d) FE mode 2, without passive chain"},
+                     "(f_n − f_exact) / f_n",
+                     "Estimated discretisation error of the FE frequencies (Richardson, n and n/2 "
+                     "elements a link)",
+                     p / "error_fe.png", written);
       },
       [&] {
         if (o.modes && has(d, field::result(ModelKind::Fe, P, 2)))

@@ -54,7 +54,9 @@ TEST(MapFigures, TheSetFollowsTheSelection) {
   const auto all = plots::map_figure_files();
 
   const auto d1 = scratch("both");
-  const auto full = names(plots::write_map_figures(d1.string(), small_map(Selection{}), o));
+  Selection everything;
+  everything.fe_error = true;
+  const auto full = names(plots::write_map_figures(d1.string(), small_map(everything), o));
   auto expected = all;
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(full, expected);
