@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <stdexcept>
 
@@ -10,6 +11,14 @@
 
 namespace stiffmap::app {
 namespace {
+
+constexpr int kMinFigureWidth = 500, kMinFigureHeight = 400, kMaxFigurePixels = 10000;
+
+std::string shown(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 
 double number(const std::string& s, const std::string& option) {
   double v = 0;
@@ -26,6 +35,8 @@ std::pair<double, double> range(const std::string& s, const std::string& option)
   if (!std::isfinite(a) || !std::isfinite(b))
     throw std::invalid_argument(option + " " + s + ": MIN and MAX must be finite numbers");
   if (!(a < b)) throw std::invalid_argument(option + " " + s + ": MIN must be below MAX");
+  if (!std::isfinite(b - a))
+    throw std::invalid_argument(option + " " + s + ": MAX - MIN must be a finite number");
   return {a, b};
 }
 
@@ -34,10 +45,16 @@ std::pair<double, double> range(const std::string& s, const std::string& option)
 int run_render(const RenderArgs& a) {
   plots::FigureOptions o;
   try {
-    if (a.width < 500 || a.height < 400 || a.width > 10000 || a.height > 10000)
-      throw std::invalid_argument("--width " + std::to_string(a.width) + " --height " +
-                                  std::to_string(a.height) +
-                                  ": each between 500 x 400 and 10000 x 10000 pixels");
+    // Below the minimum the figures' panels, axes and legends do not fit; above the maximum
+    // a figure's buffers would take gigabytes.
+    auto size = [](const char* option, int v, int least) {
+      if (v < least || v > kMaxFigurePixels)
+        throw std::invalid_argument(std::string(option) + " " + std::to_string(v) +
+                                    ": the figures need at least " + std::to_string(least) +
+                                    " pixels (at most " + std::to_string(kMaxFigurePixels) + ")");
+    };
+    size("--width", a.width, kMinFigureWidth);
+    size("--height", a.height, kMinFigureHeight);
     o.width = a.width;
     o.height = a.height;
     if (a.colormap == "cool-warm")
@@ -49,7 +66,7 @@ int run_render(const RenderArgs& a) {
     if (!a.frequency_range.empty())
       o.frequency_range_hz = range(a.frequency_range, "--frequency-range");
     if (!std::isfinite(a.error_range) || a.error_range < 0 || a.error_range > 1e6)
-      throw std::invalid_argument("--error-range " + std::to_string(a.error_range) +
+      throw std::invalid_argument("--error-range " + shown(a.error_range) +
                                   ": a half-width in percent between 0 (from the data) and 1e6");
     if (a.error_range > 0) o.error_range_percent = a.error_range;
   } catch (const std::invalid_argument& e) {

@@ -16,9 +16,6 @@ int run_study(const io::Config& config, const compare::Settings&, const StudyArg
     o.key = args.param;
     o.values = jobs::study_values(config, args.param, args.values, args.scale);
     o.scaled = !args.scale.empty();
-    if (args.grid.empty() && !(args.step_mm > 0))
-      throw std::invalid_argument("--step " + std::to_string(args.step_mm) +
-                                  ": must be a positive number of mm, e.g. --step 25");
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
     (void)jobs::threads_for(args.threads);
   } catch (const io::ConfigError& e) {

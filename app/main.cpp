@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return cli.exit(e);
   } catch (const CLI::ParseError& e) {
-    cli.exit(e);
+    std::cerr << "stiffmap: error: " << e.what() << " (`stiffmap --help` lists the options)\n";
     return app::kExitBadInput;
   }
 

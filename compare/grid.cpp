@@ -8,8 +8,19 @@
 namespace stiffmap::compare {
 namespace {
 
-// Per axis: beyond this a grid is a typing mistake (a 10^6 x 10^6 map would run for weeks).
-constexpr double kMaxPoints = 1e6;
+// Beyond these a grid is a typing mistake (10^8 FE poses run for days), and its coordinates
+// alone would exhaust memory.
+constexpr double kMaxPoints = 1e6;  // per axis
+constexpr double kMaxPoses = 1e8;   // in all
+
+void check_size(std::size_t nx, std::size_t ny, const std::string& option) {
+  const double poses = static_cast<double>(nx) * static_cast<double>(ny);
+  if (static_cast<double>(nx) > kMaxPoints || static_cast<double>(ny) > kMaxPoints ||
+      poses > kMaxPoses)
+    throw std::invalid_argument(option + " gives " + std::to_string(nx) + " x " +
+                                std::to_string(ny) + " poses: at most 1000000 along an axis and " +
+                                "100000000 in all; choose fewer points");
+}
 
 std::string shown(double v) {
   char buf[32];
@@ -77,15 +88,18 @@ Grid make_grid(const std::string& region, double step_mm, const std::string& gri
     if ((nx == 1) != (x0 == x1) || (ny == 1) != (y0 == y1))
       throw std::invalid_argument("--grid \"" + grid +
                                   "\": one point along an axis needs a zero-width region there");
+    check_size(nx, ny, "--grid " + grid);
     g.x_mm = linspace(x0, x1, nx);
     g.y_mm = linspace(y0, y1, ny);
     return g;
   }
   if (!(step_mm > 0) || !std::isfinite(step_mm))
-    throw std::invalid_argument("--step " + std::to_string(step_mm) +
-                                ": must be a positive number of mm");
-  g.x_mm = linspace(x0, x1, points_for_step(x0, x1, step_mm, "x"));
-  g.y_mm = linspace(y0, y1, points_for_step(y0, y1, step_mm, "y"));
+    throw std::invalid_argument("--step " + shown(step_mm) + ": must be a positive number of mm");
+  const std::size_t nx = points_for_step(x0, x1, step_mm, "x");
+  const std::size_t ny = points_for_step(y0, y1, step_mm, "y");
+  check_size(nx, ny, "--step " + shown(step_mm) + " mm");
+  g.x_mm = linspace(x0, x1, nx);
+  g.y_mm = linspace(y0, y1, ny);
   return g;
 }
 

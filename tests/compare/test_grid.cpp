@@ -56,3 +56,11 @@ TEST(Grid, AStepGivingMillionsOfPointsIsRefused) {
   EXPECT_THROW(make_grid("-250:250,450:650", 1e-4, ""), std::invalid_argument);
   EXPECT_EQ(make_grid("-250:250,450:650", 1, "").size(), 501u * 201u);
 }
+
+TEST(Grid, MoreThanAHundredMillionPosesOrAMillionAlongAnAxisIsRefused) {
+  EXPECT_THROW(make_grid("-250:250,450:650", 1e-3, ""), std::invalid_argument);
+  EXPECT_THROW(make_grid("-250:250,450:650", 0, "1000000000x1000000000"), std::invalid_argument);
+  EXPECT_THROW(make_grid("-250:250,450:650", 0, "1000001x2"), std::invalid_argument);
+  EXPECT_THROW(make_grid("-250:250,450:650", 0, "10001x10000"), std::invalid_argument);
+  EXPECT_EQ(make_grid("-250:250,450:650", 0, "10000x10000").size(), 100000000u);
+}
