@@ -12,6 +12,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 option(STIFFMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(STIFFMAP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(STIFFMAP_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; see scripts/fuzz)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(Spectra 1.0 REQUIRED CONFIG)
@@ -44,6 +45,13 @@ function(stiffmap_module name)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE stiffmap_warnings)
 endfunction()
 
+if(STIFFMAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "STIFFMAP_FUZZ needs clang (libFuzzer): CXX=clang++ CC=clang cmake ...")
+  endif()
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(fem)
 add_subdirectory(mechanism)
 add_subdirectory(lumped)
@@ -60,6 +68,20 @@ if(STIFFMAP_BUILD_TESTS)
   enable_testing()
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+if(STIFFMAP_FUZZ)
+  # Coverage for libFuzzer and ASan + UBSan checks in the code the harnesses run: the
+  # configuration, the geometry it is checked against, map.csv's columns and the errors they
+  # recompute. The solvers they never call stay uninstrumented: instrumented, Eigen and Spectra
+  # take many minutes to compile.
+  set(STIFFMAP_FUZZ_FLAGS -O1 -g -fno-omit-frame-pointer
+      -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+  target_compile_options(mechanism PRIVATE ${STIFFMAP_FUZZ_FLAGS})
+  target_compile_options(io PRIVATE ${STIFFMAP_FUZZ_FLAGS})
+  set_source_files_properties(compare/errors.cpp compare/grid.cpp compare/map_result.cpp
+                              compare/stats.cpp TARGET_DIRECTORY compare
+                              PROPERTIES COMPILE_OPTIONS "${STIFFMAP_FUZZ_FLAGS}")
+  add_subdirectory(tests/fuzz)
 endif()
 if(STIFFMAP_BUILD_BENCH)
   find_package(benchmark REQUIRED CONFIG)
