@@ -7,6 +7,7 @@
 #include "jobs/converge.hpp"
 #include "jobs/progress.hpp"
 #include "jobs/runner.hpp"
+#include "mesh/options.hpp"
 
 namespace stiffmap::app {
 namespace {
@@ -19,10 +20,12 @@ std::vector<int> parse_elements(const std::string& text) {
     const std::string item = text.substr(a, b - a);
     int n = 0;
     const auto res = std::from_chars(item.data(), item.data() + item.size(), n);
-    if (item.empty() || res.ec != std::errc() || res.ptr != item.data() + item.size() || n < 1)
+    if (item.empty() || res.ec != std::errc() || res.ptr != item.data() + item.size() || n < 1 ||
+        n > mesh::kMaxElementsPerMember)
       throw std::invalid_argument("--elements " + text + ": \"" + item +
-                                  "\" is not a whole number of elements >= 1; give an "
-                                  "increasing list, e.g. --elements 1,2,4,8,16,32,64");
+                                  "\" is not a whole number of elements from 1 to " +
+                                  std::to_string(mesh::kMaxElementsPerMember) +
+                                  "; give an increasing list, e.g. --elements 1,2,4,8,16,32,64");
     out.push_back(n);
     a = b + 1;
   }

@@ -18,6 +18,7 @@
 #include "mechanism/kinematics.hpp"
 #include "mechanism/model.hpp"
 #include "mechanism/table1.hpp"
+#include "mesh/options.hpp"
 
 namespace stiffmap::io {
 using namespace stiffmap::compare;
@@ -44,6 +45,7 @@ struct KeyDef {
   Check check;
   std::function<void(Settings&, const Value&)> apply;
   std::vector<std::string> choices{};
+  std::int64_t max_count = kMaxCount;  // Check::Count
 };
 
 double as_number(const Value& v) {
@@ -60,9 +62,11 @@ std::vector<KeyDef> make_registry() {
     r.push_back({std::move(key), Value{def}, std::move(doc), check,
                  [apply](Settings& s, const Value& v) { apply(s, as_number(v)); }});
   };
-  auto count = [&](std::string key, std::int64_t def, std::string doc, auto apply) {
+  auto count = [&](std::string key, std::int64_t def, std::string doc, std::int64_t max,
+                   auto apply) {
     r.push_back({std::move(key), Value{def}, std::move(doc), Check::Count,
                  [apply](Settings& s, const Value& v) { apply(s, std::get<std::int64_t>(v)); }});
+    r.back().max_count = max;
   };
   auto choice = [&](std::string key, std::string def, std::vector<std::string> choices,
                     std::string doc, auto apply) {
@@ -148,6 +152,7 @@ std::vector<KeyDef> make_registry() {
          });
 
   count("fe.elements_per_link", 8, "beam elements per link (unless fe.element_length_mm > 0)",
+        mesh::kMaxElementsPerMember,
         [](Settings& s, std::int64_t v) { s.fe.elements_per_link = static_cast<int>(v); });
   num("fe.element_length_mm", 0, "target element length; 0 = use fe.elements_per_link",
       Check::NonNegative, [=](Settings& s, double v) { s.fe.element_length = v * mm; });
@@ -168,7 +173,7 @@ std::vector<KeyDef> make_registry() {
          [](Settings& s, const std::string& v) {
            s.fe.platform = v == "beam" ? mesh::MemberModel::Beam : mesh::MemberModel::Rigid;
          });
-  count("fe.modes", 6, "number of FE modes computed",
+  count("fe.modes", 6, "number of FE modes computed", kMaxCount,
         [](Settings& s, std::int64_t v) { s.fe.modes = static_cast<int>(v); });
   return r;
 }
@@ -237,7 +242,7 @@ std::string allowed(const KeyDef& d) {
     case Check::Poisson:
       return "a number strictly between -1 and 0.5";
     case Check::Count:
-      return "an integer from 1 to 1000000";
+      return "an integer from 1 to " + std::to_string(d.max_count);
     case Check::Choice: {
       std::string s = "one of";
       for (const auto& c : d.choices) s += " \"" + c + "\"";
@@ -256,7 +261,7 @@ void check_value(const std::string& source, const KeyDef& d, const Value& v) {
   const std::string given = format_value(v);
   if (d.check == Check::Count) {
     const std::int64_t n = std::get<std::int64_t>(v);
-    if (n < 1 || n > kMaxCount) reject(source, d, given);
+    if (n < 1 || n > d.max_count) reject(source, d, given);
     return;
   }
   if (d.check == Check::Choice) {
@@ -370,6 +375,22 @@ void flatten(const toml::table& table, const std::string& prefix,
     else
       out.emplace_back(key, &node);
   }
+}
+
+// fe.element_length_mm may not split the longest member (the cursor at its longest, or a link)
+// into more elements than a mesh allows.
+void check_element_length(const Config& config, const Settings& s) {
+  if (!(s.fe.element_length > 0)) return;
+  double longest = s.mech.cursor_max;
+  for (int i = 1; i <= 8; ++i) longest = std::max(longest, s.mech.link[i].length);
+  const double n = std::ceil(longest / s.fe.element_length);
+  if (n <= mesh::kMaxElementsPerMember) return;
+  throw ConfigError("fe.element_length_mm = " + format_value(config.get("fe.element_length_mm")) +
+                    " splits the longest member (" + format_number(longest * 1e3) +
+                    " mm) into more than " + std::to_string(mesh::kMaxElementsPerMember) +
+                    " elements: give at least " +
+                    format_number(longest * 1e3 / mesh::kMaxElementsPerMember) +
+                    " mm, or 0 to use fe.elements_per_link");
 }
 
 // A geometry under which no horizontal platform pose closes is rejected up front: every
@@ -539,6 +560,7 @@ Settings settings(const Config& config) {
         "links.l7.length_mm = " + format_value(config.get("links.l7.length_mm")) +
         " and links.l8.length_mm = " + format_value(config.get("links.l8.length_mm")) +
         " must be equal: cranks 7 and 8 form a parallelogram");
+  check_element_length(config, s);
   check_closes_somewhere(config, s.mech);
   return s;
 }

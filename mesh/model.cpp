@@ -84,7 +84,9 @@ int link_of(Member m) {
 
 Model::Model(const mechanism::Params& p, const Options& o)
     : mech(p), options(o), load(p.load_fx, p.load_fy, p.load_mz), sections_(make_sections(p)) {
-  if (o.elements_per_link < 1) throw std::invalid_argument("fe.elements_per_link must be >= 1");
+  if (o.elements_per_link < 1 || o.elements_per_link > kMaxElementsPerMember)
+    throw std::invalid_argument("fe.elements_per_link must be between 1 and " +
+                                std::to_string(kMaxElementsPerMember));
   if (!(o.element_length >= 0) || !std::isfinite(o.element_length))
     throw std::invalid_argument("fe.element_length must be >= 0 and finite");
   if (o.modes < 1) throw std::invalid_argument("fe.modes must be >= 1");
@@ -97,7 +99,11 @@ Model::Model(const mechanism::Params& p, const Options& o)
 int Model::elements_for(double length) const {
   if (options.element_length <= 0) return options.elements_per_link;
   // The tolerance keeps an exact multiple (400 mm / 50 mm) from gaining an element to round-off.
-  return std::max(1, static_cast<int>(std::ceil(length / options.element_length - 1e-9)));
+  const double n = std::ceil(length / options.element_length - 1e-9);
+  if (!(n <= kMaxElementsPerMember))
+    throw std::invalid_argument("fe.element_length gives more than " +
+                                std::to_string(kMaxElementsPerMember) + " elements on a member");
+  return std::max(1, static_cast<int>(n));
 }
 
 Mesh::Mesh() = default;

@@ -5,6 +5,10 @@ namespace stiffmap::mesh {
 
 enum class MemberModel { Rigid, Beam };
 
+// Elements of one member at most: above, one pose's solve takes seconds and gigabytes (10^4
+// elements per link: 4.6 s and 0.5 GB a pose; 10^5: minutes).
+inline constexpr int kMaxElementsPerMember = 10000;
+
 struct Options {
   int elements_per_link = 8;
   double element_length = 0;  // m; > 0 overrides elements_per_link (ceil(length / this))

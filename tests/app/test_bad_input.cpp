@@ -77,7 +77,7 @@ std::string joined(const std::vector<std::string>& lines) {
 
 }  // namespace
 
-TEST(BadInput, IntegerKeysBeyondTheirTypeAreRefused) {
+TEST(BadInput, IntegerKeysBeyondTheirTypeOrTheMeshLimitAreRefused) {
   const auto dir = scratch();
   const auto out = dir / "out";
   for (const std::string set :
@@ -88,6 +88,14 @@ TEST(BadInput, IntegerKeysBeyondTheirTypeAreRefused) {
     expect_refused(r, {set.substr(0, set.find('='))});
     EXPECT_FALSE(fs::exists(out));
   }
+  for (const std::string set : {"fe.elements_per_link=10001", "fe.element_length_mm=1e-300"}) {
+    SCOPED_TRACE(set);
+    const auto r = stiffmap("--set " + set + " point 0 550", dir);
+    expect_refused(r, {set.substr(0, set.find('='))});
+  }
+  const auto converge = stiffmap("converge --elements 1,100000 --out " + shell_arg(out), dir);
+  expect_refused(converge, {"--elements"});
+  EXPECT_FALSE(fs::exists(out));
   write(dir / "big.toml", "[fe]\nmodes = 9223372036854775808\n");
   const auto r =
       stiffmap("--config " + shell_arg(dir / "big.toml") + " map --out " + shell_arg(out), dir);

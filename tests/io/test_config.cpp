@@ -207,3 +207,25 @@ TEST(Config, CountsBeyondAnIntAreRefused) {
   EXPECT_THROW(c.set("fe.modes", "4294967302"), ConfigError);
   EXPECT_NO_THROW(c.set("fe.modes", "12"));
 }
+
+// A mesh finer than mesh::kMaxElementsPerMember on any member is refused: by count, and by an
+// element length that would split the longest member into more (1e-300 mm once overflowed the
+// int count into a single element).
+TEST(Config, MeshesAboveTheElementLimitAreRefused) {
+  Config c = Config::defaults();
+  EXPECT_THROW(c.set("fe.elements_per_link", "10001"), ConfigError);
+  EXPECT_NO_THROW(c.set("fe.elements_per_link", "10000"));
+  for (const char* length : {"1e-300", "1e-6", "0.001"}) {
+    Config e = Config::defaults();
+    e.set("fe.element_length_mm", length);
+    try {
+      (void)settings(e);
+      ADD_FAILURE() << "accepted fe.element_length_mm = " << length;
+    } catch (const ConfigError& err) {
+      EXPECT_NE(std::string(err.what()).find("fe.element_length_mm"), std::string::npos);
+    }
+  }
+  Config ok = Config::defaults();
+  ok.set("fe.element_length_mm", "0.5");
+  EXPECT_NO_THROW((void)settings(ok));
+}
