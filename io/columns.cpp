@@ -21,6 +21,15 @@ using Col = Column<PoseRecord>;
 using TCol = Column<PoseTiming>;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A count or an index read back: an edited cell may hold any number, which must not reach an int.
+int whole(double x, const std::string& column) {
+  if (!(x >= 0 && x <= std::numeric_limits<int>::max() && x == std::floor(x)))
+    throw ReadError("column " + column + ": \"" + format_double(x) +
+                    "\" is not a whole number from 0 to " +
+                    std::to_string(std::numeric_limits<int>::max()));
+  return static_cast<int>(x);
+}
 const char* const kStages[] = {"mesh", "assemble", "factor", "static", "eigen"};
 
 // Compliance entries in the upper triangle, with their units.
@@ -102,7 +111,8 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
         [=](const PoseRecord& r) { return ok(r, has(r) ? C(r).matched_to_lumped[i] + 1 : kNaN); },
         [=](PoseRecord& r, double x) {
           grow(R(r).matched_to_lumped, static_cast<std::size_t>(n), -1);
-          R(r).matched_to_lumped[i] = std::isnan(x) ? -1 : static_cast<int>(x) - 1;
+          R(r).matched_to_lumped[i] =
+              std::isnan(x) ? -1 : whole(x, p + "match" + std::to_string(i + 1)) - 1;
         }));
     c.push_back(value(
         p + "mac" + std::to_string(i + 1), "1",
@@ -125,10 +135,12 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
         }));
   c.push_back(value(
       p + "dofs", "1", [=](const PoseRecord& r) { return ok(r, C(r).dofs); },
-      [=](PoseRecord& r, double x) { R(r).dofs = std::isnan(x) ? 0 : static_cast<int>(x); }));
+      [=](PoseRecord& r, double x) { R(r).dofs = std::isnan(x) ? 0 : whole(x, p + "dofs"); }));
   c.push_back(value(
       p + "elements", "1", [=](const PoseRecord& r) { return ok(r, C(r).elements); },
-      [=](PoseRecord& r, double x) { R(r).elements = std::isnan(x) ? 0 : static_cast<int>(x); }));
+      [=](PoseRecord& r, double x) {
+        R(r).elements = std::isnan(x) ? 0 : whole(x, p + "elements");
+      }));
 }
 
 void error_columns(std::vector<Col>& c, Variant v, double L) {

@@ -107,7 +107,7 @@ std::string point_text(const Settings& settings, const PoseRecord& p) {
   }
   append(s, "Pose\n  x_B     %10.3f mm\n  y_B     %10.3f mm\n  theta_B %10.3f deg\n", p.x_mm,
          p.y_mm, 0.0);
-  append(s, "Joints\n");
+  s += "Joints\n";
   append(s, "  q1      %10.4f deg  (%.6f rad)\n", p.joints.q1 * kDeg, p.joints.q1);
   append(s, "  q2      %10.4f deg  (%.6f rad)\n", p.joints.q2 * kDeg, p.joints.q2);
   append(s, "  phi     %10.4f deg  (%.6f rad)\n", p.joints.phi * kDeg, p.joints.phi);

@@ -95,6 +95,14 @@ TEST(Columns, ADamagedRowIsRefusedWithFileLineAndColumn) {
   c = cells;
   c.pop_back();
   expect_refused(c, "cells");
+  // Found by tests/fuzz/fuzz_map_csv: a count cell beyond int was converted with undefined
+  // behaviour.
+  for (const char* bad : {"-inf", "1e300", "2.5", "-1"})
+    for (const char* column : {"fe_passive_dofs", "fe_passive_elements", "fe_passive_match1"}) {
+      c = cells;
+      c[at(column)] = bad;
+      expect_refused(c, column);
+    }
 }
 
 TEST(Columns, TimingRowsReadBackToTheSameText) {
