@@ -79,9 +79,14 @@ MapManifest read_map_manifest(const std::string& dir_name) {
     throw ReadError(sp + ": its checkpoint of " + std::to_string(f.checkpoint.lines) +
                     " grid lines does not fit its grid of " + std::to_string(f.grid.y_mm.size()) +
                     ": the file was damaged");
-  Config config = Config::defaults();
-  config.load_string(f.configuration_toml, sp);
-  f.settings = settings(config);
+  try {
+    Config config = Config::defaults();
+    config.load_string(f.configuration_toml, sp);
+    f.settings = settings(config);
+  } catch (const ConfigError& e) {
+    throw ReadError(sp + ": its configuration_toml is not a valid configuration (" + e.what() +
+                    "): the file was damaged or edited");
+  }
   return f;
 }
 
