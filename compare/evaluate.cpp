@@ -6,6 +6,7 @@
 
 #include "compare/fe_error.hpp"
 #include "compare/pairing.hpp"
+#include "compare/parts.hpp"
 #include "lumped/model.hpp"
 #include "mechanism/kinematics.hpp"
 #include "mechanism/variant.hpp"
@@ -84,6 +85,18 @@ struct Evaluator::Impl {
 
 namespace {
 
+void name_modes(VariantResult& r) {
+  r.mode_part.clear();
+  r.mode_part_share.clear();
+  if (!r.computed) return;
+  for (int j = 0; j < static_cast<int>(r.frequencies_hz.size()); ++j) {
+    const auto shares = part_shares(r, j);
+    const int p = dominant_part(shares);
+    r.mode_part.push_back(p);
+    r.mode_part_share.push_back(shares[static_cast<std::size_t>(p)]);
+  }
+}
+
 // The estimate of the FE's discretisation error at this pose from the half mesh's solve.
 void estimate_error(const mesh::Result& fine, const mesh::Result& coarse, int order, double L5,
                     VariantResult& out) {
@@ -157,6 +170,7 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
       const fem::Status st = mesh::evaluate(m.fe, m.fe_data, md, mv);
       if (st.ok()) pair(m.lumped_data, cons, mv, m.fe_data.result(mv).platform_modes, m.pairing);
       copy_fe(m.fe_data.result(mv), m.pairing, out.r[1][v]);
+      name_modes(out.r[1][v]);
       if (st.ok() && m.has_half) {
         const auto t = Clock::now();
         if (!warm) m.fe_half_data.mesh(mv).clear_warm_start();

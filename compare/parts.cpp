@@ -1,7 +1,9 @@
 #include "compare/parts.hpp"
 
 #include <algorithm>
+#include <limits>
 
+#include "compare/fe_error.hpp"
 #include "mesh/model.hpp"
 
 namespace stiffmap::compare {
@@ -49,6 +51,19 @@ std::array<double, kPartCount> part_shares(const VariantResult& fe, int j) {
   if (!fe.computed || j < 0 || j >= e.cols()) return s;
   for (int row = 0; row < e.rows(); ++row) s[part_of(row)] += e(row, j);
   return s;
+}
+
+void track_lowest_mode(const PoseRecord& previous, PoseRecord& current) {
+  for (int v = 0; v < 2; ++v) {
+    const VariantResult& b = previous.r[1][v];
+    VariantResult& a = current.r[1][v];
+    a.lowest_changed = std::numeric_limits<double>::quiet_NaN();
+    if (!a.computed || !b.computed || a.frequencies_hz.empty() || b.frequencies_hz.empty())
+      continue;
+    const auto m =
+        match_modes(a.member_energy, a.frequencies_hz, b.member_energy, b.frequencies_hz);
+    a.lowest_changed = m.empty() || m[0] != 0 ? 1.0 : 0.0;
+  }
 }
 
 int dominant_part(const std::array<double, kPartCount>& shares) {

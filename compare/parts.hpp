@@ -20,4 +20,10 @@ std::array<double, kPartCount> part_shares(const VariantResult& fe, int j);
 // The part holding the largest share of FE mode j's kinetic energy.
 int dominant_part(const std::array<double, kPartCount>& shares);
 
+// Follows the lowest FE mode from the previous pose of a grid line to this one: sets each FE
+// variant's lowest_changed to 0 when this pose's lowest mode is the previous pose's lowest
+// (matched by where their kinetic energy is, compare::match_modes), 1 when it is another mode or
+// none, NaN when either pose has no FE result.
+void track_lowest_mode(const PoseRecord& previous, PoseRecord& current);
+
 }  // namespace stiffmap::compare

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "compare/errors.hpp"
+#include "compare/parts.hpp"
 #include "io/csv.hpp"
 #include "mechanism/reason.hpp"
 
@@ -141,6 +142,59 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
       [=](PoseRecord& r, double x) {
         R(r).elements = std::isnan(x) ? 0 : whole(x, p + "elements");
       }));
+}
+
+// Which part of the mechanism each FE mode moves (compare/parts.hpp), and the lowest mode's
+// identity along a grid line.
+void part_columns(std::vector<Col>& c, Variant v, int fe_modes) {
+  const std::string p = std::string("fe_") + compare::name(v) + "_";
+  const int vi = static_cast<int>(v);
+  const auto R = [vi](PoseRecord& r) -> VariantResult& { return r.r[1][vi]; };
+  const auto C = [vi](const PoseRecord& r) -> const VariantResult& { return r.r[1][vi]; };
+  const auto key = [](int part) { return part >= 0 ? std::string(compare::part_key(part)) : ""; };
+  const auto part_of_key = [](const std::string& t) {
+    for (int k = 0; k < compare::kPartCount; ++k)
+      if (t == compare::part_key(k)) return k;
+    if (!t.empty()) throw ReadError("\"" + t + "\" is not a part key");
+    return -1;
+  };
+  for (int i = 0; i < fe_modes; ++i) {
+    const std::string m = p + "mode" + std::to_string(i + 1) + "_";
+    Col part;
+    part.name = m + "part";
+    part.kind = ColumnKind::Text;
+    part.text = [=](const PoseRecord& r) {
+      const auto& mp = C(r).mode_part;
+      return C(r).computed && i < static_cast<int>(mp.size()) ? key(mp[i]) : "";
+    };
+    part.set_text = [=](PoseRecord& r, const std::string& t) {
+      grow(R(r).mode_part, static_cast<std::size_t>(i) + 1, -1);
+      R(r).mode_part[i] = part_of_key(t);
+    };
+    c.push_back(std::move(part));
+    c.push_back(value(
+        m + "part_share", "1",
+        [=](const PoseRecord& r) {
+          const auto& s = C(r).mode_part_share;
+          return C(r).computed && i < static_cast<int>(s.size()) ? s[i] : kNaN;
+        },
+        [=](PoseRecord& r, double x) {
+          grow(R(r).mode_part_share, static_cast<std::size_t>(i) + 1, kNaN);
+          R(r).mode_part_share[i] = x;
+        }));
+  }
+  Col lowest;
+  lowest.name = p + "lowest_part";
+  lowest.kind = ColumnKind::Derived;
+  lowest.text = [=](const PoseRecord& r) {
+    const auto& mp = C(r).mode_part;
+    return C(r).computed && !mp.empty() ? key(mp[0]) : "";
+  };
+  c.push_back(std::move(lowest));
+  c.push_back(value(
+      p + "lowest_changed", "1",
+      [=](const PoseRecord& r) { return C(r).computed ? C(r).lowest_changed : kNaN; },
+      [=](PoseRecord& r, double x) { R(r).lowest_changed = x; }));
 }
 
 // The FE's estimated discretisation error (Selection::fe_error), per mode and for the deflection.
@@ -292,6 +346,7 @@ MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : select
     for (auto v : kVariants)
       if (s.has(m, v)) {
         result_columns(c, m, v, fe_modes);
+        if (m == ModelKind::Fe) part_columns(c, v, fe_modes);
         if (m == ModelKind::Fe && s.fe_error) disc_columns(c, v, fe_modes);
       }
   if (s.lumped && s.fe)

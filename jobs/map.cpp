@@ -8,6 +8,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "compare/parts.hpp"
 #include "io/append_file.hpp"
 #include "io/columns.hpp"
 #include "io/csv.hpp"
@@ -193,6 +194,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
           // results do not depend on the thread count or on where a run was interrupted.
           l.poses[ix] = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
           l.timing[ix] = compare::timing_of(l.poses[ix]);
+          if (ix > 0) compare::track_lowest_mode(l.poses[ix - 1], l.poses[ix]);
           previous_reachable = l.poses[ix].reason == mechanism::Reason::Reachable;
           if (iy * nx + ix == map.centre() && o.selection.fe && o.selection.passive)
             l.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);

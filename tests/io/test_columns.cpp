@@ -31,7 +31,7 @@ TEST(Columns, NamesAreUniqueAndEveryNumberHasAUnit) {
     std::set<std::string> names;
     for (const auto& c : t.columns()) {
       EXPECT_TRUE(names.insert(c.name).second) << c.name;
-      if (c.kind != ColumnKind::Text) {
+      if (c.kind != ColumnKind::Text && !c.text) {  // a number (a derived text has no unit)
         EXPECT_FALSE(c.unit.empty()) << c.name;
       }
     }

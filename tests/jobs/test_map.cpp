@@ -87,6 +87,8 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
     const PoseRecord p = ev.record(x, y);
     const auto expected = parse_csv(table.header() + "\n" + table.row(p));
     for (std::size_t c = 0; c < expected.columns.size(); ++c) {
+      // Whether the lowest mode changed is a property of the grid line, not of one pose.
+      if (expected.columns[c].find("lowest_changed") != std::string::npos) continue;
       const double a = r.map.number(k, static_cast<int>(c)),
                    b = expected.number(0, static_cast<int>(c));
       if (std::isnan(b)) {
