@@ -5,6 +5,7 @@
 #include <Spectra/Util/SimpleRandom.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,6 +14,8 @@
 #include <sstream>
 #include <variant>
 #include <vector>
+
+#include "fem/sturm.hpp"
 
 namespace stiffmap::fem {
 
@@ -198,6 +201,14 @@ struct EigenSolver::Impl {
   // StandardLanczos workspace, sized once per n.
   Eigen::MatrixXd V, Y, X, MX;
   Eigen::VectorXd alpha, beta, w, h, y0, random;
+  unsigned random_seed = 0;
+  SturmCount sturm;
+  Eigen::MatrixXd deflate;
+  Modes extra;
+  Eigen::VectorXd kx, mx;
+  bool sparse = false;  // the last solve_uncertified used the shift-invert factor below
+  double sigma = 0;
+  int ncv = 0;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tridiag;
   std::vector<int> order;
   explicit Impl(CholeskyOptions o) : chol(o), op(chol, A) {}
@@ -251,10 +262,13 @@ Status EigenSolver::solve_standard(const Cholesky& chol, const SparseMatrix& Mr,
 
 bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
                                 const EigenOptions& options, double sigma, bool warm, int ncv,
-                                Modes& out) {
+                                Modes& out, const Eigen::MatrixXd* deflate, unsigned seed) {
   const int n = static_cast<int>(Mr.rows());
   const int k = options.num_modes;
-  const int max_dim = std::min(n, 2 * ncv);
+  const int free_dim = n - (deflate ? static_cast<int>(deflate->cols()) : 0);
+  if (free_dim < k) return false;
+  ncv = std::min(ncv, free_dim);
+  const int max_dim = std::min(free_dim, 2 * ncv);
   Impl& d = *impl_;
   d.work_a.resize(n);
   d.work_b.resize(n);
@@ -264,10 +278,11 @@ bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
   d.alpha.resize(max_dim);
   d.beta.resize(max_dim);
   d.V.resize(n, max_dim);
-  if (d.random.size() != n) {
-    Spectra::SimpleRandom<double> rng(0);
+  if (d.random.size() != n || d.random_seed != seed) {
+    Spectra::SimpleRandom<double> rng(seed);
     d.random = rng.random_vec(n);
     d.random /= d.random.norm();
+    d.random_seed = seed;
   }
   const StandardOp sop(chol, Mr, d.work_a, d.work_b);
   if (warm && d.start.allFinite() && d.start.norm() > 0.0) {
@@ -279,6 +294,9 @@ bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
     d.y0 += 1e-3 * d.y0.norm() * d.random;
   } else {
     d.y0 = d.random;
+  }
+  if (deflate) {
+    for (int pass = 0; pass < 2; ++pass) d.y0.noalias() -= *deflate * (deflate->transpose() * d.y0);
   }
   const double y0_norm = d.y0.norm();
   if (!(y0_norm > 0.0) || !std::isfinite(y0_norm)) return false;
@@ -299,6 +317,7 @@ bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
     h.noalias() = Vj.transpose() * d.w;
     d.w.noalias() -= Vj * h;
     d.alpha[j] += h[j];
+    if (deflate) d.w.noalias() -= *deflate * (deflate->transpose() * d.w);
     d.beta[j] = d.w.norm();
     const int m = j + 1;
     // Checks at ncv, then every second step: one costs about as much as an operator application
@@ -356,6 +375,16 @@ bool EigenSolver::solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr,
 
 Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
                           const EigenOptions& options, Modes& out) {
+  out.certificate = Certificate{};
+  impl_->sparse = false;
+  const Status st = solve_uncertified(Kr, Mr, options, out);
+  if (!st.ok() || !options.certify) return st;
+  return certify(Kr, Mr, options, impl_->sparse ? &impl_->op.active() : nullptr, impl_->sigma,
+                 impl_->ncv, out);
+}
+
+Status EigenSolver::solve_uncertified(const SparseMatrix& Kr, const SparseMatrix& Mr,
+                                      const EigenOptions& options, Modes& out) {
   const int n = static_cast<int>(Kr.rows());
   const int k = options.num_modes;
   out.fallback = false;
@@ -406,6 +435,9 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
         "EigenSolver: K - sigma M not factorizable for sigma in {" + shifts() +
             "} (sigma must lie below the lowest eigenvalue): " + op.status().message);
 
+  impl_->sparse = true;
+  impl_->sigma = sigma;
+  impl_->ncv = ncv;
   const bool warm = options.start && options.start->rows() == n && options.start->cols() > 0;
   if (warm) impl_->start = options.start->rowwise().sum();
   if (options.method == EigenMethod::StandardShiftInvert)
@@ -434,6 +466,96 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
         out.shapes = eigs.eigenvectors();
         return accept(eigs, sigma, out);
       });
+}
+
+Status EigenSolver::certify(const SparseMatrix& Kr, const SparseMatrix& Mr,
+                            const EigenOptions& options, const Cholesky* chol, double sigma,
+                            int ncv, Modes& out) {
+  const int n = static_cast<int>(Kr.rows());
+  const int k = static_cast<int>(out.eigenvalues.size());
+  Impl& d = *impl_;
+  double scale = 0;
+  for (int j = 0; j < n; ++j) {
+    const double m = Mr.coeff(j, j);
+    if (m > 0.0) scale = std::max(scale, std::abs(Kr.coeff(j, j)) / m);
+  }
+  const double floor = 1e-10 * scale;
+  Certificate c;
+  c.expected = k;
+  for (int attempt = 0;; ++attempt) {
+    c.retries = attempt;
+    c.mode_residual = 0;
+    d.kx.resize(n);
+    d.mx.resize(n);
+    for (int j = 0; j < k; ++j) {
+      d.kx.noalias() = Kr * out.shapes.col(j);
+      d.mx.noalias() = Mr * out.shapes.col(j);
+      const double kx = d.kx.norm(), mx = d.mx.norm();
+      d.kx -= out.eigenvalues[j] * d.mx;
+      c.mode_residual = std::max(c.mode_residual, d.kx.norm() / std::max(kx, floor * mx));
+    }
+    const double top = out.eigenvalues[k - 1];
+    double s = top + options.sturm_margin * std::abs(top) + floor;
+    c.found = -1;
+    for (int p = 0; p < 4 && c.found < 0; ++p) {
+      c.sigma = s;
+      c.found = d.sturm.below(Kr, Mr, s);
+      s += 10.0 * options.sturm_margin * std::max(std::abs(top), floor) * (p + 1);
+    }
+    if (c.found == k && c.mode_residual <= kModeResidualBound) {
+      c.status = Certification::Certified;
+      break;
+    }
+    c.status = c.found < 0    ? Certification::CountFailed
+               : c.found != k ? Certification::CountMismatch
+                              : Certification::Residual;
+    if (attempt >= options.retries || !chol) break;
+    // Redo cold with a larger basis and a new start vector; when modes are missing below s,
+    // in the complement of those found (y = L^{-1} P M x spans the same as the operator's
+    // eigenvectors), then keep the lowest k of both sets.
+    const int ncv_retry = std::min(n, ncv << (attempt + 1));
+    const unsigned seed = static_cast<unsigned>(attempt + 1);
+    EigenOptions o = options;
+    o.start = nullptr;
+    bool ok = false;
+    if (c.found > k) {
+      d.deflate.resize(n, k);
+      d.work_a.resize(n);
+      for (int j = 0; j < k; ++j) {
+        d.work_b.noalias() = Mr * out.shapes.col(j);
+        chol->solve_part(Cholesky::Part::P, d.work_b.data(), d.work_a.data());
+        chol->solve_part(Cholesky::Part::L, d.work_a.data(), d.deflate.col(j).data());
+      }
+      d.deflate = Eigen::HouseholderQR<Eigen::MatrixXd>(d.deflate).householderQ() *
+                  Eigen::MatrixXd::Identity(n, k);
+      const Eigen::MatrixXd deflate = d.deflate;
+      ok = solve_lanczos(*chol, Mr, o, sigma, false, ncv_retry, d.extra, &deflate, seed);
+      if (ok) {
+        const Eigen::Index m = k + d.extra.eigenvalues.size();
+        Eigen::VectorXd values(m);
+        Eigen::MatrixXd shapes(n, m);
+        values << out.eigenvalues, d.extra.eigenvalues;
+        shapes << out.shapes, d.extra.shapes;
+        std::vector<int> order(m);
+        std::iota(order.begin(), order.end(), 0);
+        std::sort(order.begin(), order.end(), [&](int a, int b) { return values[a] < values[b]; });
+        for (int j = 0; j < k; ++j) {
+          out.eigenvalues[j] = values[order[j]];
+          out.shapes.col(j) = shapes.col(order[j]);
+        }
+        out.operations += d.extra.operations;
+      }
+    }
+    if (!ok) {
+      const long before = out.operations;
+      ok = solve_lanczos(*chol, Mr, o, sigma, false, ncv_retry, out, nullptr, seed);
+      if (!ok) ok = solve_standard(*chol, Mr, o, sigma, false, ncv_retry, out).ok();
+      out.operations += before;
+    }
+    if (!ok) break;
+  }
+  out.certificate = c;
+  return Status::success();
 }
 
 Status solve_dense_eigen(const SparseMatrix& Kr, const SparseMatrix& Mr, int num_modes,

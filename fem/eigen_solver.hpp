@@ -4,6 +4,7 @@
 #include <limits>
 #include <memory>
 
+#include "fem/certificate.hpp"
 #include "fem/cholesky.hpp"
 #include "fem/system.hpp"
 
@@ -40,6 +41,14 @@ struct EigenOptions {
   const Cholesky* stiffness_factor = nullptr;
   // Systems with at most this many reduced DOFs go to the dense solver.
   int dense_below = 0;
+  // After the solve: the mode residuals and the Sturm count of K - s M with s just above the
+  // highest eigenvalue returned (Modes::certificate). On a disagreement the solve is redone cold
+  // with twice the basis, at most `retries` times; when modes are missing below s, the redone
+  // solve works in the complement of the modes found (deflation). See docs/fem.md.
+  bool certify = false;
+  int retries = 3;
+  // s = lambda_k + sturm_margin |lambda_k| + 1e-10 max_j K_jj / M_jj.
+  double sturm_margin = 1e-6;
 };
 
 struct Modes {
@@ -49,6 +58,7 @@ struct Modes {
   long operations = 0;          // applications of (K - sigma M)^{-1} M
   long restarts = 0;            // Lanczos restarts
   bool fallback = false;        // StandardLanczos handed over to Spectra
+  Certificate certificate;      // EigenOptions::certify
 
   Eigen::VectorXd frequencies_hz() const;  // sqrt(max(lambda, 0)) / 2 pi
 };
@@ -73,8 +83,15 @@ class EigenSolver {
  private:
   Status solve_standard(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,
                         double sigma, bool warm, int ncv, Modes& out);
+  // `deflate`: orthonormal columns in the standard form's space (eigenvectors of the operator)
+  // that the Krylov space is kept orthogonal to; `seed` of the random start component.
   bool solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,
-                     double sigma, bool warm, int ncv, Modes& out);
+                     double sigma, bool warm, int ncv, Modes& out,
+                     const Eigen::MatrixXd* deflate = nullptr, unsigned seed = 0);
+  Status solve_uncertified(const SparseMatrix& Kr, const SparseMatrix& Mr,
+                           const EigenOptions& options, Modes& out);
+  Status certify(const SparseMatrix& Kr, const SparseMatrix& Mr, const EigenOptions& options,
+                 const Cholesky* chol, double sigma, int ncv, Modes& out);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,5 +1,7 @@
 #include "fem/static_solver.hpp"
 
+#include <algorithm>
+
 namespace stiffmap::fem {
 
 StaticSolver::StaticSolver(CholeskyOptions options) : chol_(options) {}
@@ -24,6 +26,19 @@ Status StaticSolver::solve(const System& system, const Eigen::Ref<const Eigen::M
   if (!s) return s;
   system.expand(qr_, U);
   return s;
+}
+
+double StaticSolver::relative_residual(const System& system) {
+  double worst = 0;
+  r_.resize(system.num_reduced());
+  for (Eigen::Index c = 0; c < qr_.cols(); ++c) {
+    const double f = fr_.col(c).norm();
+    if (!(f > 0.0)) continue;
+    r_.noalias() = system.Kr() * qr_.col(c);
+    r_ -= fr_.col(c);
+    worst = std::max(worst, r_.norm() / f);
+  }
+  return worst;
 }
 
 Status StaticSolver::compute(const System& system, const Eigen::Ref<const Eigen::MatrixXd>& F,

@@ -23,12 +23,17 @@ class StaticSolver {
   Status compute(const System& system, const Eigen::Ref<const Eigen::MatrixXd>& F,
                  Eigen::Ref<Eigen::MatrixXd> U);
 
+  // max over the load cases of the last solve() of ||K_r q - f_r|| / ||f_r|| (reduced; 0 for a
+  // zero load), compared with kStaticResidualBound by the caller.
+  double relative_residual(const System& system);
+
   const Cholesky& cholesky() const { return chol_; }
   const Eigen::MatrixXd& reduced_solution() const { return qr_; }
 
  private:
   Cholesky chol_;
   Eigen::MatrixXd fr_, qr_;
+  Eigen::VectorXd r_;
 };
 
 }  // namespace stiffmap::fem
