@@ -17,7 +17,14 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
     std::cout << io::point_json(settings, r).dump(1) << "\n";
   else
     std::cout << io::point_text(settings, r);
-  return r.reason == mechanism::Reason::Reachable ? kExitOk : kExitUnreachable;
+  if (r.reason != mechanism::Reason::Reachable) return kExitUnreachable;
+  if (!io::fe_certified(r)) {
+    std::cerr << "stiffmap point: error: an FE variant failed or is not certified (see "
+                 "\"certificate\" / \"error\" above; docs/mesh.md, \"Certificate\"): its "
+                 "numbers are not a reference\n";
+    return kExitFailure;
+  }
+  return kExitOk;
 }
 
 }  // namespace stiffmap::app

@@ -33,6 +33,8 @@ void copy_lumped(const R& res, VariantResult& out) {
 }
 
 void copy_fe(const mesh::Result& res, const Pairing& pairing, VariantResult& out) {
+  out.certificate = res.certificate;
+  out.certified = res.status.ok() && res.certificate.certified();
   if (!res.status.ok()) {
     out.computed = false;
     out.error = res.status.message.empty() ? fem::to_string(res.status.code) : res.status.message;

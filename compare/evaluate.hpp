@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "compare/settings.hpp"
+#include "fem/certificate.hpp"
 #include "mechanism/model.hpp"
 #include "mechanism/reason.hpp"
 #include "mechanism/variant.hpp"
@@ -52,6 +53,11 @@ struct VariantResult {
   // member's elements, rows in mesh::Member order, the last the point masses (the rigid
   // platform); each column sums to 1 (mesh::Result::member_energy).
   Eigen::MatrixXd member_energy;
+  // FE only: the Sturm count and the residuals passed (mesh::Result::certificate). A result
+  // computed but not certified keeps its numbers; certificate.reason() says why (not stored in
+  // map.csv: read back, only `certified` is known).
+  bool certified = false;
+  fem::Certificate certificate;
   int dofs = 0;
   int elements = 0;
   double k7 = 0;  // lumped passive only, N m/rad

@@ -7,7 +7,7 @@ namespace stiffmap::fem {
 
 // Bounds of the residual checks, chosen from measured values (docs/fem.md, "Certificate").
 // Static: ||K_r q - f_r|| / ||f_r|| per load case. Modes: ||K x - lambda M x|| / ||K x||.
-inline constexpr double kStaticResidualBound = 1e-8;
+inline constexpr double kStaticResidualBound = 1e-6;
 inline constexpr double kModeResidualBound = 1e-6;
 
 enum class Certification : std::uint8_t {

@@ -475,11 +475,14 @@ Status EigenSolver::certify(const SparseMatrix& Kr, const SparseMatrix& Mr,
   const int k = static_cast<int>(out.eigenvalues.size());
   Impl& d = *impl_;
   double scale = 0;
-  for (int j = 0; j < n; ++j) {
+  for (int j = 0; j < n && sigma < 0; ++j) {
     const double m = Mr.coeff(j, j);
     if (m > 0.0) scale = std::max(scale, std::abs(Kr.coeff(j, j)) / m);
   }
-  const double floor = 1e-10 * scale;
+  // With a negative shift (K_r singular: rigid-body modes, which come out at ~100 eps scale),
+  // eigenvalues below `zero` are zero to round-off. With sigma >= 0 K_r - sigma M_r has
+  // factorized by Cholesky, so every eigenvalue is above sigma and none is "zero".
+  const double zero = sigma < 0 ? 1e3 * std::numeric_limits<double>::epsilon() * scale : 0.0;
   Certificate c;
   c.expected = k;
   for (int attempt = 0;; ++attempt) {
@@ -492,15 +495,14 @@ Status EigenSolver::certify(const SparseMatrix& Kr, const SparseMatrix& Mr,
       d.mx.noalias() = Mr * out.shapes.col(j);
       const double kx = d.kx.norm(), mx = d.mx.norm();
       d.kx -= out.eigenvalues[j] * d.mx;
-      c.mode_residual = std::max(c.mode_residual, d.kx.norm() / std::max(kx, floor * mx));
+      c.mode_residual = std::max(c.mode_residual, d.kx.norm() / std::max(kx, zero * mx));
     }
     const double top = out.eigenvalues[k - 1];
-    double s = top + options.sturm_margin * std::abs(top) + floor;
+    const double gap = std::abs(top) > zero ? options.sturm_margin * std::abs(top) : zero;
     c.found = -1;
     for (int p = 0; p < 4 && c.found < 0; ++p) {
-      c.sigma = s;
-      c.found = d.sturm.below(Kr, Mr, s);
-      s += 10.0 * options.sturm_margin * std::max(std::abs(top), floor) * (p + 1);
+      c.sigma = top + gap * (1 << p);
+      c.found = d.sturm.below(Kr, Mr, c.sigma);
     }
     if (c.found == k && c.mode_residual <= kModeResidualBound) {
       c.status = Certification::Certified;
@@ -509,7 +511,9 @@ Status EigenSolver::certify(const SparseMatrix& Kr, const SparseMatrix& Mr,
     c.status = c.found < 0    ? Certification::CountFailed
                : c.found != k ? Certification::CountMismatch
                               : Certification::Residual;
-    if (attempt >= options.retries || !chol) break;
+    // A residual above its bound or a zero pivot is round-off in K and M: a new solve of the
+    // same matrices does not change it.
+    if (c.status != Certification::CountMismatch || attempt >= options.retries || !chol) break;
     // Redo cold with a larger basis and a new start vector; when modes are missing below s,
     // in the complement of those found (y = L^{-1} P M x spans the same as the operator's
     // eigenvectors), then keep the lowest k of both sets.

@@ -42,12 +42,14 @@ struct EigenOptions {
   // Systems with at most this many reduced DOFs go to the dense solver.
   int dense_below = 0;
   // After the solve: the mode residuals and the Sturm count of K - s M with s just above the
-  // highest eigenvalue returned (Modes::certificate). On a disagreement the solve is redone cold
-  // with twice the basis, at most `retries` times; when modes are missing below s, the redone
-  // solve works in the complement of the modes found (deflation). See docs/fem.md.
+  // highest eigenvalue returned (Modes::certificate). When the count disagrees the solve is
+  // redone cold with twice the basis, at most `retries` times; when modes are missing below s,
+  // the redone solve works in the complement of the modes found (deflation). See docs/fem.md.
   bool certify = false;
   int retries = 3;
-  // s = lambda_k + sturm_margin |lambda_k| + 1e-10 max_j K_jj / M_jj.
+  // s = lambda_k (1 + sturm_margin); with a negative shift (rigid-body modes) and lambda_k zero
+  // to round-off, lambda_k + 1e3 eps max_j K_jj / M_jj. The gap doubles (3 times at most) on
+  // a zero pivot.
   double sturm_margin = 1e-6;
 };
 

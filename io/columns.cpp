@@ -129,6 +129,9 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
   c.push_back(value(
       p + "elements", "1", [=](const PoseRecord& r) { return ok(r, C(r).elements); },
       [=](PoseRecord& r, double x) { R(r).elements = std::isnan(x) ? 0 : static_cast<int>(x); }));
+  c.push_back(value(
+      p + "certified", "1", [=](const PoseRecord& r) { return ok(r, C(r).certified ? 1 : 0); },
+      [=](PoseRecord& r, double x) { R(r).certified = x == 1; }));
 }
 
 void error_columns(std::vector<Col>& c, Variant v, double L) {

@@ -29,6 +29,21 @@ Eigen::MatrixXd compliance_block(const VariantResult& r, int n) {
   return r.compliance.topLeftCorner(n, n);
 }
 
+nlohmann::ordered_json certificate_json(const fem::Certificate& c) {
+  nlohmann::ordered_json j;
+  j["status"] = fem::to_string(c.status);
+  j["modes"] = c.expected;
+  j["sturm_count"] = c.found;
+  j["sturm_shift_rad2_per_s2"] = c.sigma;
+  j["static_residual"] = c.static_residual;
+  j["static_residual_bound"] = fem::kStaticResidualBound;
+  j["mode_residual"] = c.mode_residual;
+  j["mode_residual_bound"] = fem::kModeResidualBound;
+  j["retries"] = c.retries;
+  if (!c.certified()) j["reason"] = c.reason();
+  return j;
+}
+
 nlohmann::ordered_json variant_json(const VariantResult& r, Variant v, bool lumped) {
   const int n = pose_dofs(v);
   const Eigen::MatrixXd C = compliance_block(r, n);
@@ -51,6 +66,8 @@ nlohmann::ordered_json variant_json(const VariantResult& r, Variant v, bool lump
       parts.push_back(p);
     }
     j["parts"] = parts;
+    j["certified"] = r.certified;
+    j["certificate"] = certificate_json(r.certificate);
     j["dofs"] = r.dofs;
     j["elements"] = r.elements;
     j["seconds"] = {{"mesh", r.stages.mesh},
@@ -93,9 +110,24 @@ nlohmann::ordered_json point_json(const Settings&, const PoseRecord& p) {
   for (ModelKind m : {ModelKind::Lumped, ModelKind::Fe})
     for (Variant v : {Variant::Passive, Variant::NoPassive}) {
       const VariantResult& r = p.at(m, v);
-      if (r.computed) j[name(m)][name(v)] = variant_json(r, v, m == ModelKind::Lumped);
+      if (r.computed) {
+        j[name(m)][name(v)] = variant_json(r, v, m == ModelKind::Lumped);
+      } else if (!r.error.empty()) {
+        nlohmann::ordered_json e;
+        e["error"] = r.error;
+        if (m == ModelKind::Fe) e["certified"] = false;
+        j[name(m)][name(v)] = e;
+      }
     }
   return j;
+}
+
+bool fe_certified(const PoseRecord& p) {
+  for (Variant v : kVariants) {
+    const VariantResult& r = p.at(ModelKind::Fe, v);
+    if ((r.computed && !r.certified) || (!r.computed && !r.error.empty())) return false;
+  }
+  return true;
 }
 
 std::string point_text(const Settings& settings, const PoseRecord& p) {
@@ -200,6 +232,16 @@ std::string point_text(const Settings& settings, const PoseRecord& p) {
                j < b.platform_share.size() ? b.platform_share[j] : 0.0, part_name(part),
                shares[part], paired);
       }
+      const fem::Certificate& c = b.certificate;
+      if (b.certified)
+        append(s,
+               "  FE certified: %d modes, Sturm count %d below %.6g rad²/s², residuals static "
+               "%.2g (bound %.0e), modes %.2g (bound %.0e), %d retries\n",
+               c.expected, c.found, c.sigma, c.static_residual, fem::kStaticResidualBound,
+               c.mode_residual, fem::kModeResidualBound, c.retries);
+      else
+        append(s, "  FE NOT CERTIFIED (its numbers above are unverified): %s\n",
+               c.reason().c_str());
       append(s,
              "  FE mesh: %d elements, %d unknowns\n  FE time, cold (a map reuses the mesh and "
              "is faster): mesh %.1f µs, assemble %.1f µs, factor %.1f µs, static %.1f µs, "

@@ -97,6 +97,21 @@ nlohmann::json map_statistics(const compare::MapResult& map) {
                  {"unreachable", poses.size() - reachable},
                  {"by_reason", reasons}};
 
+  nlohmann::json certificate = nlohmann::json::object();
+  for (compare::Variant v : compare::kVariants) {
+    if (!map.selection.has(compare::ModelKind::Fe, v)) continue;
+    std::size_t certified = 0, not_certified = 0, failed = 0;
+    for (const auto* p : poses) {
+      const compare::VariantResult& r = p->at(compare::ModelKind::Fe, v);
+      certified += r.computed && r.certified;
+      not_certified += r.computed && !r.certified;
+      failed += !r.computed && !r.error.empty();
+    }
+    certificate[std::string("fe_") + compare::name(v)] = {
+        {"certified", certified}, {"not_certified", not_certified}, {"failed", failed}};
+  }
+  s["fe_certificate"] = certificate;
+
   const MapTable table(map.selection, map.settings.fe.modes, map.error_length());
   nlohmann::json errors = nlohmann::json::object();
   for (const auto& c : table.columns()) {

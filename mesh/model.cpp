@@ -352,12 +352,14 @@ struct Stages {
     res.platform_modes.setZero();
     res.member_energy.setZero();
     res.seconds.statics = res.seconds.eigen = 0;
+    res.certificate = fem::Certificate{};
 
     res.status = m.statics_.factorize(sys);
     res.seconds.factor = seconds_since(t);
     if (!res.status.ok()) return res.status;
     res.status = m.statics_.solve(sys, m.F_, m.U_);
     if (!res.status.ok()) return res.status;
+    const double static_residual = model.options.certify ? m.statics_.relative_residual(sys) : 0.0;
     const int dB = m.fem_.dof(m.node_B_, fem::Dof::Ux);
     res.compliance.topLeftCorner<N, N>() = m.U_.block<N, N>(dB, 0);
     res.stiffness.topLeftCorner<N, N>() =
@@ -370,10 +372,15 @@ struct Stages {
     eo.method = fem::EigenMethod::StandardLanczos;
     eo.shift = 0.0;  // K_r has just factorized: positive definite, and its factor is reused
     eo.stiffness_factor = &m.statics_.cholesky();
+    eo.certify = model.options.certify;
     eo.start = (res.reused && m.warm_.rows() == res.dofs && m.warm_.cols() == eo.num_modes)
                    ? &m.warm_
                    : nullptr;
     res.status = m.eigen_.solve(sys, eo, m.modes_);
+    res.certificate = m.modes_.certificate;
+    res.certificate.static_residual = static_residual;
+    if (res.certificate.certified() && static_residual > fem::kStaticResidualBound)
+      res.certificate.status = fem::Certification::Residual;
     if (!res.status.ok()) return res.status;
     const int k = static_cast<int>(m.modes_.eigenvalues.size());
     for (int i = 0; i < k; ++i) {

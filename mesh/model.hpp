@@ -10,6 +10,7 @@
 #include <memory>
 #include <vector>
 
+#include "fem/certificate.hpp"
 #include "fem/eigen_solver.hpp"
 #include "fem/model.hpp"
 #include "fem/static_solver.hpp"
@@ -70,6 +71,10 @@ struct Result {
   int nodes = 0;
   int elements = 0;
   bool reused = false;  // the previous pose's topology, pattern and symbolic analysis reused
+  // The eigen solve's Sturm count and mode residuals, and the statics' residual (fem's bounds;
+  // docs/mesh.md). Filled whenever status is ok; a result that is not certified keeps its
+  // numbers, and certificate.reason() says why.
+  fem::Certificate certificate;
   Seconds seconds;
 };
 

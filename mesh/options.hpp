@@ -13,6 +13,9 @@ struct Options {
   MemberModel cursor = MemberModel::Rigid;
   MemberModel platform = MemberModel::Rigid;
   int modes = 6;
+  // The Sturm count and residual checks of every solve (Result::certificate); off only to
+  // measure their cost.
+  bool certify = true;
 };
 
 }  // namespace stiffmap::mesh

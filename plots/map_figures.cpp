@@ -33,16 +33,29 @@ struct MapData {
   const std::vector<double>& x_mm;
   const std::vector<double>& y_mm;
   const compare::Settings& settings;
-  std::string load_text;  // "load at B: Fx = 0 N, ..."
+  std::string load_text;         // "load at B: Fx = 0 N, ..."
+  std::string certificate_text;  // " — N poses not certified" (FE failed or not certified), or ""
 };
 
 MapData view(const compare::MapResult& map) {
-  MapData d{map, map.grid.x_mm, map.grid.y_mm, map.settings, ""};
+  MapData d{map, map.grid.x_mm, map.grid.y_mm, map.settings, "", ""};
   const auto& m = map.settings.mech;
   char buf[160];
   std::snprintf(buf, sizeof buf, "load at B: Fx = %g N, Fy = %g N, Mz = %g N·m", m.load_fx,
                 m.load_fy, m.load_mz);
   d.load_text = buf;
+  std::size_t uncertified = 0;
+  for (const auto& p : map.poses) {
+    bool bad = false;
+    for (Variant v : compare::kVariants) {
+      const auto& r = p.at(ModelKind::Fe, v);
+      bad = bad || (r.computed && !r.certified) || (!r.computed && !r.error.empty());
+    }
+    uncertified += bad;
+  }
+  if (uncertified > 0)
+    d.certificate_text = " — " + std::to_string(uncertified) +
+                         (uncertified == 1 ? " pose" : " poses") + " not certified";
   return d;
 }
 
@@ -170,9 +183,10 @@ void deflection_figure(const MapData& d, const FigureOptions& o, ModelKind model
                        const fs::path& path, std::vector<std::string>& written) {
   const auto vs = variants_in(d, model);
   if (vs.empty()) return;
-  auto f =
-      figure(o, std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")",
-             static_cast<int>(vs.size()));
+  auto f = figure(o,
+                  std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")" +
+                      (model == ModelKind::Fe ? d.certificate_text : ""),
+                  static_cast<int>(vs.size()));
   f.height = o.height * 3 / 4;
   const auto scale = magnitude_scale(o, o.deflection_range_um);
   std::size_t i = 0;
@@ -193,7 +207,9 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
                       const fs::path& path, std::vector<std::string>& written) {
   const auto vs = variants_in(d, model);
   if (vs.empty()) return;
-  auto f = figure(o, std::string("First natural frequency, ") + model_title(model),
+  auto f = figure(o,
+                  std::string("First natural frequency, ") + model_title(model) +
+                      (model == ModelKind::Fe ? d.certificate_text : ""),
                   static_cast<int>(vs.size()));
   f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
@@ -221,7 +237,8 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<Ge
   for (auto& f : fields) ptrs.push_back(&f);
   const auto [factor, unit] = error_unit(ptrs);
   // Below 1e-4 the difference is round-off (the static identity of MODEL.md): say so.
-  auto fig = figure(o, unit == "%" ? title : title + " (round-off level)", 2);
+  auto fig =
+      figure(o, (unit == "%" ? title : title + " (round-off level)") + d.certificate_text, 2);
   fig.height = fields.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
