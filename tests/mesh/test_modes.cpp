@@ -265,8 +265,8 @@ TEST(Reuse, CursorElementCountFollowsItsLength) {
 TEST(Modes, NoZeroOrNegativeEigenvalueInTheDefaultWorkspace) {
   const Model model(mechanism::table1());
   test::Case data;
-  int poses = 0;
-  double lowest = 1e300;
+  int poses = 0, retries = 0;
+  double lowest = 1e300, static_residual = 0, mode_residual = 0;
   for (int ix = -250; ix <= 250; ix += 20)
     for (int iy = 450; iy <= 650; iy += 20) {
       if (test::evaluate(model, data, {ix * 1e-3, iy * 1e-3, 0}) != mechanism::Reason::Reachable)
@@ -278,11 +278,39 @@ TEST(Modes, NoZeroOrNegativeEigenvalueInTheDefaultWorkspace) {
         ASSERT_EQ(r.frequencies_hz.size(), 6u);
         EXPECT_GT(r.frequencies_hz[0], 1.0) << ix << " " << iy;
         lowest = std::min(lowest, r.frequencies_hz[0]);
+        EXPECT_TRUE(r.certificate.certified()) << ix << " " << iy << ": " << r.certificate.reason();
+        EXPECT_EQ(r.certificate.found, 6);
+        EXPECT_GT(r.certificate.sigma, std::pow(2 * std::numbers::pi * r.frequencies_hz[5], 2));
+        retries += r.certificate.retries;
+        static_residual = std::max(static_residual, r.certificate.static_residual);
+        mode_residual = std::max(mode_residual, r.certificate.mode_residual);
       }
     }
-  std::printf("[workspace] %d reachable poses on the 20 mm grid, lowest FE f1 %.1f Hz\n", poses,
-              lowest);
+  std::printf(
+      "[workspace] %d reachable poses on the 20 mm grid, lowest FE f1 %.1f Hz; certificate: %d "
+      "retries, residuals static %.2g, modes %.2g\n",
+      poses, lowest, retries, static_residual, mode_residual);
   EXPECT_GT(poses, 100);
+}
+
+// At 1000 elements a link the round-off of K_r (EA/h ~ 1e12 N/m beside the rotations) shows:
+// the no-chain deflection is off by 2.4e-5 relative, which the static residual (1.4e-5 at
+// (0, 550) mm) reports, above its bound: the result is kept and marked not certified.
+TEST(Certificate, RoundOffOfAFineMeshIsReportedNotCertified) {
+  Options o;
+  o.elements_per_link = 1000;
+  const Model model(mechanism::table1(), o);
+  mechanism::Data md;
+  ASSERT_EQ(mechanism::workspace_check(model.mech, md, {0, 0.55, 0}), mechanism::Reason::Reachable);
+  Data data;
+  ASSERT_TRUE(evaluate(model, data, md, Variant::NoPassive).ok());
+  const Result& r = data.result(Variant::NoPassive);
+  EXPECT_FALSE(r.certificate.certified());
+  EXPECT_EQ(r.certificate.status, fem::Certification::Residual);
+  EXPECT_GT(r.certificate.static_residual, fem::kStaticResidualBound);
+  EXPECT_NE(r.certificate.reason().find("static residual"), std::string::npos)
+      << r.certificate.reason();
+  EXPECT_EQ(r.frequencies_hz.size(), 6u);
 }
 
 }  // namespace
