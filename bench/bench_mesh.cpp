@@ -46,7 +46,9 @@ void add(mesh::Seconds& a, const mesh::Seconds& b) {
 void BM_Variant(benchmark::State& state) {
   const auto variant = state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive;
   const bool reuse = state.range(1) != 0;
-  const mesh::Model model(mechanism::table1());
+  mesh::Options options;
+  options.certify = state.range(2) != 0;
+  const mesh::Model model(mechanism::table1(), options);
   const auto poses = row_poses(model.mech);
   std::vector<mechanism::Data> prepared(poses.size());
   for (std::size_t i = 0; i < poses.size(); ++i)
@@ -71,8 +73,8 @@ void BM_Variant(benchmark::State& state) {
   state.SetLabel(labels[variant == mesh::Variant::Passive ? 0 : 1][reuse ? 1 : 0]);
 }
 BENCHMARK(BM_Variant)
-    ->ArgsProduct({{0, 1}, {0, 1}})
-    ->ArgNames({"variant", "reuse"})
+    ->ArgsProduct({{0, 1}, {0, 1}, {1, 0}})
+    ->ArgNames({"variant", "reuse", "certify"})
     ->Unit(benchmark::kMicrosecond);
 
 // The whole pose as the map calls it (compare::Evaluator, warm): the inverse kinematics once, the

@@ -131,12 +131,44 @@ TEST(Cli, PointJsonHasTheDocumentedKeys) {
                           "\"fe\"",
                           "\"matched_to_lumped\"",
                           "\"mac\"",
+                          "\"certified\": true",
+                          "\"certificate\"",
+                          "\"sturm_count\": 6",
                           "\"dofs\"",
                           "\"elements\"",
                           "\"seconds\"",
                           "\"assemble\"",
                           "\"eigen\""})
     EXPECT_NE(r.out.find(key), std::string::npos) << key;
+}
+
+// A mesh too fine for double precision: the numbers are printed, marked, and the exit is 1.
+TEST(Cli, PointWithAnUncertifiedFeVariantExitsOneWithTheReason) {
+  const auto dir = scratch();
+  const auto json = stiffmap("point 0 550 --json --set fe.elements_per_link=1000", dir);
+  EXPECT_EQ(json.status, 1) << json.err;
+  EXPECT_NE(json.out.find("\"certified\": false"), std::string::npos) << json.out;
+  EXPECT_NE(json.out.find("static residual"), std::string::npos) << json.out;
+  EXPECT_NE(json.err.find("not certified"), std::string::npos) << json.err;
+  const auto text = stiffmap("point 0 550 --set fe.elements_per_link=1000", dir);
+  EXPECT_EQ(text.status, 1);
+  EXPECT_NE(text.out.find("FE NOT CERTIFIED"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("deflection y_B"), std::string::npos) << text.out;
+}
+
+// A singular FE (actuators of 1e-12 N m/rad: a mechanism) is listed with its error, not left out.
+TEST(Cli, PointListsAFailedFeVariantWithItsError) {
+  const auto dir = scratch();
+  const auto r = stiffmap("point 0 550 --json --set actuators.stiffness_Nm_per_rad=1e-12", dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  const auto fe = r.out.find("\"fe\"");
+  ASSERT_NE(fe, std::string::npos) << r.out;
+  std::size_t errors = 0;
+  for (auto at = r.out.find("\"error\"", fe); at != std::string::npos;
+       at = r.out.find("\"error\"", at + 1))
+    ++errors;
+  EXPECT_EQ(errors, 2u) << r.out;
+  EXPECT_NE(r.out.find("mechanism", fe), std::string::npos) << r.out;
 }
 
 TEST(Cli, UnreachablePoseExitsThreeWithItsReason) {
