@@ -205,7 +205,7 @@ struct EigenSolver::Impl {
   SturmCount sturm;
   Eigen::MatrixXd deflate;
   Modes extra;
-  Eigen::VectorXd kx, mx;
+  Eigen::MatrixXd kx_all, mx_all;
   bool sparse = false;  // the last solve_uncertified used the shift-invert factor below
   double sigma = 0;
   int ncv = 0;
@@ -488,14 +488,12 @@ Status EigenSolver::certify(const SparseMatrix& Kr, const SparseMatrix& Mr,
   for (int attempt = 0;; ++attempt) {
     c.retries = attempt;
     c.mode_residual = 0;
-    d.kx.resize(n);
-    d.mx.resize(n);
+    d.kx_all.noalias() = Kr * out.shapes;
+    d.mx_all.noalias() = Mr * out.shapes;
     for (int j = 0; j < k; ++j) {
-      d.kx.noalias() = Kr * out.shapes.col(j);
-      d.mx.noalias() = Mr * out.shapes.col(j);
-      const double kx = d.kx.norm(), mx = d.mx.norm();
-      d.kx -= out.eigenvalues[j] * d.mx;
-      c.mode_residual = std::max(c.mode_residual, d.kx.norm() / std::max(kx, zero * mx));
+      const double kx = d.kx_all.col(j).norm(), mx = d.mx_all.col(j).norm();
+      const double r = (d.kx_all.col(j) - out.eigenvalues[j] * d.mx_all.col(j)).norm();
+      c.mode_residual = std::max(c.mode_residual, r / std::max(kx, zero * mx));
     }
     const double top = out.eigenvalues[k - 1];
     const double gap = std::abs(top) > zero ? options.sturm_margin * std::abs(top) : zero;
