@@ -42,8 +42,8 @@ std::string Certificate::reason() const {
     case Certification::Residual:
       if (static_residual > kStaticResidualBound)
         std::snprintf(buf, sizeof buf,
-                      "static residual ||K u - f|| / ||f|| = %.3g above the bound %.0e (round-off: "
-                      "use fewer elements a link)",
+                      "static residual ||K u - f|| / ||f|| = %.3g above the bound %.0e (round-off "
+                      "in K: use a coarser mesh)",
                       static_residual, kStaticResidualBound);
       else
         std::snprintf(buf, sizeof buf,
