@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include "io/columns.hpp"
@@ -53,6 +54,9 @@ TEST(Columns, RowsReadBackToTheSameText) {
       r.error = "K_r singular, at node 3 (u_y)";  // a comma, as a solver message may hold
     }
     if (s.fe) poses.push_back(failed);
+    PoseRecord uncertified = poses[0];
+    for (auto& r : uncertified.r[1]) r.certified = false;
+    if (s.fe) poses.push_back(uncertified);
     for (const auto& p : poses) {
       const std::string row = t.row(p);
       const auto csv = parse_csv(t.header() + "\n" + row + "\n");
@@ -108,4 +112,28 @@ TEST(Columns, TimingRowsReadBackToTheSameText) {
   const std::string row = t.row(-12.5, 450, p);
   const auto csv = parse_csv(t.header() + "\n" + row + "\n");
   EXPECT_EQ(t.row(-12.5, 450, t.read(csv.rows.at(0), "timings.csv", 2)), row);
+}
+
+// fe_{variant}_certified: 1 for a certified result, 0 for one computed but not certified, read
+// back as such; empty when the FE did not compute.
+TEST(Columns, CertifiedColumnReadsBack) {
+  const Settings st = settings(Config::defaults());
+  Evaluator ev(st, Selection{});
+  const MapTable t(Selection{}, st.fe.modes, st.mech.link[5].length);
+  const auto names = t.names();
+  const auto at = [&](const std::string& n) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin());
+  };
+  PoseRecord p = ev.record(0, 550);
+  ASSERT_TRUE(p.at(ModelKind::Fe, Variant::Passive).certified);
+  p.at(ModelKind::Fe, Variant::NoPassive).certified = false;
+  const auto cells = parse_csv(t.header() + "\n" + t.row(p) + "\n").rows.at(0);
+  EXPECT_EQ(cells.at(at("fe_passive_certified")), "1");
+  EXPECT_EQ(cells.at(at("fe_no_passive_certified")), "0");
+  const PoseRecord back = t.read(cells, "map.csv", 2);
+  EXPECT_TRUE(back.at(ModelKind::Fe, Variant::Passive).certified);
+  EXPECT_FALSE(back.at(ModelKind::Fe, Variant::NoPassive).certified);
+  const PoseRecord out = ev.record(0, 100);
+  const auto empty = parse_csv(t.header() + "\n" + t.row(out) + "\n").rows.at(0);
+  EXPECT_EQ(empty.at(at("fe_passive_certified")), "");
 }
