@@ -219,6 +219,9 @@ EigenSolver::~EigenSolver() = default;
 EigenSolver::EigenSolver(EigenSolver&&) noexcept = default;
 EigenSolver& EigenSolver::operator=(EigenSolver&&) noexcept = default;
 const Cholesky& EigenSolver::cholesky() const { return impl_->chol; }
+int EigenSolver::count_below(const SparseMatrix& Kr, const SparseMatrix& Mr, double lambda) {
+  return impl_->sturm.below(Kr, Mr, lambda);
+}
 
 Status EigenSolver::solve_standard(const Cholesky& chol, const SparseMatrix& Mr,
                                    const EigenOptions& options, double sigma, bool warm, int ncv,

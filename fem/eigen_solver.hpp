@@ -81,6 +81,9 @@ class EigenSolver {
     return solve(system.Kr(), system.Mr(), options, out);
   }
   const Cholesky& cholesky() const;
+  // Eigenvalues of K_r x = lambda M_r x below `lambda` (Sturm count, the certificate's L D L^T
+  // and symbolic analysis); -1 on a zero or non-finite pivot (lambda on an eigenvalue).
+  int count_below(const SparseMatrix& Kr, const SparseMatrix& Mr, double lambda);
 
  private:
   Status solve_standard(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,

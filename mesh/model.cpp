@@ -368,7 +368,15 @@ struct Stages {
     res.seconds.statics = seconds_since(t);
 
     fem::EigenOptions eo;
-    eo.num_modes = std::min(model.options.modes, res.dofs - 1);
+    eo.num_modes = model.options.modes;
+    if (model.options.modes_below_hz > 0) {
+      const double w = 2 * std::numbers::pi * model.options.modes_below_hz;
+      int below = -1;
+      for (int p = 0; p < 4 && below < 0; ++p)
+        below = m.eigen_.count_below(sys.Kr(), sys.Mr(), w * w * (1 + 1e-9 * (1 << p)));
+      eo.num_modes = std::max(3, below);
+    }
+    eo.num_modes = std::min(eo.num_modes, res.dofs - 1);
     eo.method = fem::EigenMethod::StandardLanczos;
     eo.shift = 0.0;  // K_r has just factorized: positive definite, and its factor is reused
     eo.stiffness_factor = &m.statics_.cholesky();

@@ -315,3 +315,35 @@ TEST(Certificate, RoundOffOfAFineMeshIsReportedNotCertified) {
 
 }  // namespace
 }  // namespace stiffmap::mesh
+
+namespace stiffmap::mesh {
+namespace {
+
+// modes_below_hz: as many modes as the Sturm count gives below the frequency, i.e. exactly the
+// dense spectrum's below it; at (0, 550) mm below 400 Hz that includes the chain's platform
+// rotation (FE mode 7, ~289 Hz), beyond the default 6.
+TEST(Modes, ModesBelowAFrequencyAreCountedBySturm) {
+  Options o;
+  o.modes_below_hz = 400;
+  const Model model(mechanism::table1(), o);
+  mechanism::Data md;
+  ASSERT_EQ(mechanism::workspace_check(model.mech, md, {0, 0.55, 0}), mechanism::Reason::Reachable);
+  Data data;
+  for (Variant v : {Variant::Passive, Variant::NoPassive}) {
+    ASSERT_TRUE(evaluate(model, data, md, v).ok());
+    const Result& r = data.result(v);
+    fem::Modes dense;
+    const fem::System& sys = data.mesh(v).system();
+    ASSERT_TRUE(fem::solve_dense_eigen(sys.Kr(), sys.Mr(), sys.num_reduced(), dense).ok());
+    const Eigen::VectorXd f = dense.frequencies_hz();
+    const auto below = static_cast<std::size_t>((f.array() < 400).count());
+    EXPECT_EQ(r.frequencies_hz.size(), std::max<std::size_t>(3, below)) << name(v);
+    for (std::size_t j = 0; j < r.frequencies_hz.size(); ++j)
+      EXPECT_NEAR(r.frequencies_hz[j], f[static_cast<Eigen::Index>(j)], 1e-8 * f[0]);
+    EXPECT_TRUE(r.certificate.certified()) << r.certificate.reason();
+  }
+  EXPECT_GE(data.result(Variant::Passive).frequencies_hz.size(), 7u);
+}
+
+}  // namespace
+}  // namespace stiffmap::mesh
