@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "compare/settings.hpp"
+#include "fem/certificate.hpp"
 #include "mechanism/model.hpp"
 #include "mechanism/reason.hpp"
 #include "mechanism/variant.hpp"
@@ -67,6 +68,11 @@ struct VariantResult {
   std::vector<double> frequency_disc_rel;
   double deflection_disc_rel = std::numeric_limits<double>::quiet_NaN();
   double disc_seconds = 0;
+  // FE only: the Sturm count and the residuals passed (mesh::Result::certificate). A result
+  // computed but not certified keeps its numbers; certificate.reason() says why (not stored in
+  // map.csv: read back, only `certified` is known).
+  bool certified = false;
+  fem::Certificate certificate;
   int dofs = 0;
   int elements = 0;
   double k7 = 0;  // lumped passive only, N m/rad

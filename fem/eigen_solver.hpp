@@ -4,6 +4,7 @@
 #include <limits>
 #include <memory>
 
+#include "fem/certificate.hpp"
 #include "fem/cholesky.hpp"
 #include "fem/system.hpp"
 
@@ -40,6 +41,16 @@ struct EigenOptions {
   const Cholesky* stiffness_factor = nullptr;
   // Systems with at most this many reduced DOFs go to the dense solver.
   int dense_below = 0;
+  // After the solve: the mode residuals and the Sturm count of K - s M with s just above the
+  // highest eigenvalue returned (Modes::certificate). When the count disagrees the solve is
+  // redone cold with twice the basis, at most `retries` times; when modes are missing below s,
+  // the redone solve works in the complement of the modes found (deflation). See docs/fem.md.
+  bool certify = false;
+  int retries = 3;
+  // s = lambda_k (1 + sturm_margin); with a negative shift (rigid-body modes) and lambda_k zero
+  // to round-off, lambda_k + 1e3 eps max_j K_jj / M_jj. The gap doubles (3 times at most) on
+  // a zero pivot.
+  double sturm_margin = 1e-6;
 };
 
 struct Modes {
@@ -49,6 +60,7 @@ struct Modes {
   long operations = 0;          // applications of (K - sigma M)^{-1} M
   long restarts = 0;            // Lanczos restarts
   bool fallback = false;        // StandardLanczos handed over to Spectra
+  Certificate certificate;      // EigenOptions::certify
 
   Eigen::VectorXd frequencies_hz() const;  // sqrt(max(lambda, 0)) / 2 pi
 };
@@ -69,12 +81,22 @@ class EigenSolver {
     return solve(system.Kr(), system.Mr(), options, out);
   }
   const Cholesky& cholesky() const;
+  // Eigenvalues of K_r x = lambda M_r x below `lambda` (Sturm count, the certificate's L D L^T
+  // and symbolic analysis); -1 on a zero or non-finite pivot (lambda on an eigenvalue).
+  int count_below(const SparseMatrix& Kr, const SparseMatrix& Mr, double lambda);
 
  private:
   Status solve_standard(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,
                         double sigma, bool warm, int ncv, Modes& out);
+  // `deflate`: orthonormal columns in the standard form's space (eigenvectors of the operator)
+  // that the Krylov space is kept orthogonal to; `seed` of the random start component.
   bool solve_lanczos(const Cholesky& chol, const SparseMatrix& Mr, const EigenOptions& options,
-                     double sigma, bool warm, int ncv, Modes& out);
+                     double sigma, bool warm, int ncv, Modes& out,
+                     const Eigen::MatrixXd* deflate = nullptr, unsigned seed = 0);
+  Status solve_uncertified(const SparseMatrix& Kr, const SparseMatrix& Mr,
+                           const EigenOptions& options, Modes& out);
+  Status certify(const SparseMatrix& Kr, const SparseMatrix& Mr, const EigenOptions& options,
+                 const Cholesky* chol, double sigma, int ncv, Modes& out);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -142,6 +142,9 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
       [=](PoseRecord& r, double x) {
         R(r).elements = std::isnan(x) ? 0 : whole(x, p + "elements");
       }));
+  c.push_back(value(
+      p + "certified", "1", [=](const PoseRecord& r) { return ok(r, C(r).certified ? 1 : 0); },
+      [=](PoseRecord& r, double x) { R(r).certified = x == 1; }));
 }
 
 // Which part of the mechanism each FE mode moves (compare/parts.hpp), and the lowest mode's

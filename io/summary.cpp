@@ -101,6 +101,9 @@ void MapStatistics::add(const compare::PoseRecord& p) {
   }
   for (int v = 0; v < 2; ++v) {
     const auto& r = p.r[1][v];
+    certificate_[v][0] += r.computed && r.certified;
+    certificate_[v][1] += r.computed && !r.certified;
+    certificate_[v][2] += !r.computed && !r.error.empty();
     if (!r.computed) continue;
     const double x[2] = {static_cast<double>(r.dofs), static_cast<double>(r.elements)};
     for (int i = 0; i < 2; ++i)
@@ -114,6 +117,14 @@ nlohmann::json MapStatistics::json() const {
                  {"reachable", reachable_},
                  {"unreachable", poses_ - reachable_},
                  {"by_reason", reasons_}};
+  nlohmann::json certificate = nlohmann::json::object();
+  for (compare::Variant v : compare::kVariants) {
+    if (!selection_.has(compare::ModelKind::Fe, v)) continue;
+    const auto& c = certificate_[static_cast<int>(v)];
+    certificate[std::string("fe_") + compare::name(v)] = {
+        {"certified", c[0]}, {"not_certified", c[1]}, {"failed", c[2]}};
+  }
+  s["fe_certificate"] = certificate;
   nlohmann::json errors = nlohmann::json::object(), disc = nlohmann::json::object();
   for (std::size_t e = 0; e < error_columns_.size(); ++e) {
     const compare::Accumulator& a = errors_[e];

@@ -44,7 +44,8 @@ class MapStatistics {
   std::vector<std::array<double, 2>> max_at_mm_;
   std::size_t poses_ = 0, reachable_ = 0;
   std::map<std::string, std::size_t> reasons_;
-  double lo_[2][2], hi_[2][2];  // [variant][dofs, elements]
+  double lo_[2][2], hi_[2][2];          // [variant][dofs, elements]
+  std::size_t certificate_[2][3] = {};  // [variant][certified, not certified, failed]
 };
 
 // Exact medians of every column of a timings.csv (`<name>_median`, null where a column has no

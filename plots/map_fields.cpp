@@ -68,6 +68,12 @@ void MapFields::add(std::size_t k, const compare::PoseRecord& p) {
                                      ? r.frequency_disc_rel[j]
                                      : kNaN);
   }
+  bool bad = false;
+  for (auto v : compare::kVariants) {
+    const auto& r = p.at(ModelKind::Fe, v);
+    bad = bad || (r.computed && !r.certified) || (!r.computed && !r.error.empty());
+  }
+  not_certified_ += bad;
   if (k == centre()) centre_record_ = p;
 }
 

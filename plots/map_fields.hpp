@@ -52,6 +52,8 @@ class MapFields {
     return grid_.y_mm.size() / 2 * grid_.x_mm.size() + grid_.x_mm.size() / 2;
   }
   const std::optional<compare::PoseRecord>& centre_record() const { return centre_record_; }
+  // Poses where an FE variant failed or is not certified.
+  std::size_t fe_not_certified() const { return not_certified_; }
   // The FE mesh and modes at the centre pose, when the map computed it (a folder read back
   // does not hold them).
   std::optional<compare::Evaluator::FeShape> centre_shape;
@@ -62,6 +64,7 @@ class MapFields {
   std::array<std::vector<float>, field::kCount> values_;
   std::array<bool, field::kCount> finite_{};
   std::optional<compare::PoseRecord> centre_record_;
+  std::size_t not_certified_ = 0;
 };
 
 // The fields of a map held in memory (its lines done).

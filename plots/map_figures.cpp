@@ -32,7 +32,8 @@ struct MapData {
   const std::vector<double>& x_mm;
   const std::vector<double>& y_mm;
   const compare::Settings& settings;
-  std::string load_text;  // "load at B: Fx = 0 N, ..."
+  std::string load_text;         // "load at B: Fx = 0 N, ..."
+  std::string certificate_text;  // " — N poses not certified" (FE failed or not certified), or ""
   // The grid indices drawn: all of them, unless the grid has more points along an axis than
   // half the figure has pixels; then every stride-th (and the last), as a pixel cannot show more.
   std::vector<std::size_t> ix, iy;
@@ -47,7 +48,7 @@ std::vector<std::size_t> sampled(std::size_t n, std::size_t stride) {
 }
 
 MapData view(const MapFields& f, const FigureOptions& o) {
-  MapData d{f, f.grid().x_mm, f.grid().y_mm, f.settings(), "", {}, {}, 1};
+  MapData d{f, f.grid().x_mm, f.grid().y_mm, f.settings(), "", "", {}, {}, 1};
   const std::size_t cap_x = std::max(2, o.width / 2), cap_y = std::max(2, o.height / 2);
   d.stride = std::max((d.x_mm.size() + cap_x - 1) / cap_x, (d.y_mm.size() + cap_y - 1) / cap_y);
   d.stride = std::max<std::size_t>(1, d.stride);
@@ -58,6 +59,10 @@ MapData view(const MapFields& f, const FigureOptions& o) {
   std::snprintf(buf, sizeof buf, "load at B: Fx = %g N, Fy = %g N, Mz = %g N·m", m.load_fx,
                 m.load_fy, m.load_mz);
   d.load_text = buf;
+  const std::size_t uncertified = f.fe_not_certified();
+  if (uncertified > 0)
+    d.certificate_text = " — " + std::to_string(uncertified) +
+                         (uncertified == 1 ? " pose" : " poses") + " not certified";
   return d;
 }
 
@@ -178,7 +183,7 @@ void deflection_figure(const MapData& d, const FigureOptions& o, ModelKind model
   if (vs.empty()) return;
   auto f = figure(o,
                   std::string("Deflection of B, ") + model_title(model) + " (" + d.load_text + ")" +
-                      sampling_note(d),
+                      (model == ModelKind::Fe ? d.certificate_text : "") + sampling_note(d),
                   static_cast<int>(vs.size()));
   f.height = o.height * 3 / 4;
   const auto scale = magnitude_scale(o, o.deflection_range_um);
@@ -198,9 +203,10 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
                       const fs::path& path, std::vector<std::string>& written) {
   const auto vs = variants_in(d, model);
   if (vs.empty()) return;
-  auto f =
-      figure(o, std::string("First natural frequency, ") + model_title(model) + sampling_note(d),
-             static_cast<int>(vs.size()));
+  auto f = figure(o,
+                  std::string("First natural frequency, ") + model_title(model) +
+                      (model == ModelKind::Fe ? d.certificate_text : "") + sampling_note(d),
+                  static_cast<int>(vs.size()));
   f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
   std::size_t i = 0;
@@ -227,7 +233,10 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<in
   for (auto& f : fields) ptrs.push_back(&f);
   const auto [factor, unit] = error_unit(ptrs);
   // Below 1e-4 the difference is round-off (the static identity of MODEL.md): say so.
-  auto fig = figure(o, (unit == "%" ? title : title + " (round-off level)") + sampling_note(d), 2);
+  auto fig = figure(
+      o,
+      (unit == "%" ? title : title + " (round-off level)") + d.certificate_text + sampling_note(d),
+      2);
   fig.height = fields.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
