@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
+#include <string_view>
 
+#include "output/raster.hpp"
 #include "output/render_target.hpp"
 
 namespace stiffmap::output {
@@ -970,10 +973,25 @@ Image render_figure(const Figure& figure) {
   return render_scene(draw_figure(figure).scene, thread_render_target());
 }
 
-void save_figure(const Figure& figure, const std::filesystem::path& path) {
+Renderer default_renderer() {
+  const char* name = std::getenv("STIFFMAP_RENDERER");
+  return name != nullptr && std::string_view(name) == "gl" ? Renderer::gl : Renderer::cpu;
+}
+
+Image render_figure(const Figure& figure, Renderer renderer) {
+  if (renderer == Renderer::gl) return render_figure(figure);
+  return raster_scene(draw_figure(figure).scene);
+}
+
+void save_figure(const Figure& figure, const std::filesystem::path& path, Renderer renderer) {
   // One pixel buffer per thread, reused from figure to figure (its pages stay mapped).
   thread_local Image image;
-  render_scene(draw_figure(figure).scene, thread_render_target(), image);
+  const DrawnFigure drawn = draw_figure(figure);
+  if (renderer == Renderer::gl) {
+    render_scene(drawn.scene, thread_render_target(), image);
+  } else {
+    raster_scene(drawn.scene, image);
+  }
   write_png(image, path);
 }
 

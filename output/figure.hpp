@@ -143,8 +143,16 @@ struct DrawnFigure {
 DrawnFigure draw_figure(const Figure& figure);
 Image render_figure(const Figure& figure, RenderTarget& target);
 Image render_figure(const Figure& figure);  // this thread's OSMesa target
+
+// Who turns a figure's scene into pixels: the CPU rasteriser (raster.hpp) or GL on this thread's
+// OSMesa target. The same pixels up to anti-aliasing rounding (docs/rendering.md).
+enum class Renderer { cpu, gl };
+// cpu, or gl when the environment sets STIFFMAP_RENDERER=gl.
+Renderer default_renderer();
+Image render_figure(const Figure& figure, Renderer renderer);
 // Renders and writes a PNG atomically (temporary name, then rename).
-void save_figure(const Figure& figure, const std::filesystem::path& path);
+void save_figure(const Figure& figure, const std::filesystem::path& path,
+                 Renderer renderer = default_renderer());
 
 // The colour scale's resolved ends for `field` (see ColorScale).
 std::pair<double, double> resolve_range(const ColorScale& scale, const FieldGrid& field);
