@@ -19,6 +19,7 @@
 #include "output/field.hpp"
 #include "output/figure.hpp"
 #include "output/image.hpp"
+#include "output/raster.hpp"
 #include "output/render_target.hpp"
 
 namespace {
@@ -243,6 +244,19 @@ void BM_Raster(benchmark::State& state) {
 }
 BENCHMARK(BM_Raster)->DenseRange(0, 7)->Unit(benchmark::kMillisecond);
 
+// The CPU rasteriser (raster.hpp) on the same prepared scene: the pixels BM_Raster's GL path
+// gives, up to anti-aliasing rounding.
+void BM_CpuRaster(benchmark::State& state) {
+  const so::Scene scene = so::draw_figure(figure_at(static_cast<int>(state.range(0)))).scene;
+  so::Image image;
+  for (auto _ : state) {
+    so::raster_scene(scene, image);
+    benchmark::DoNotOptimize(image.rgba.data());
+  }
+  name_figure(state, static_cast<int>(state.range(0)));
+}
+BENCHMARK(BM_CpuRaster)->DenseRange(0, 7)->Unit(benchmark::kMillisecond);
+
 // Read-back alone: resolve + glReadPixels + flip of an already drawn 1600 x 1200 framebuffer.
 void BM_ReadPixels(benchmark::State& state) {
   so::RenderTarget& target = so::thread_render_target();
@@ -266,19 +280,22 @@ void BM_Encode(benchmark::State& state) {
 BENCHMARK(BM_Encode)->DenseRange(0, 7)->Unit(benchmark::kMillisecond);
 
 // The whole set as the map writes it: save_figure for each of the eight figures, in a fresh
-// process's order, one set per repetition (run alone, the first pays context creation and the
-// glyph cache's warm-up).
+// process's order, one set per repetition (run alone, the first pays the glyph cache's warm-up and,
+// with GL, context creation). Argument 0: the CPU rasteriser (the default), 1: GL.
 void BM_SaveSet(benchmark::State& state) {
+  const auto renderer = state.range(0) == 0 ? so::Renderer::cpu : so::Renderer::gl;
+  state.SetLabel(state.range(0) == 0 ? "cpu" : "gl");
   const char* env = std::getenv("STIFFMAP_BENCH_DIR");
   const std::filesystem::path dir = env != nullptr && *env != '\0'
                                         ? std::filesystem::path(env)
                                         : std::filesystem::temp_directory_path() / "stiffmap_bench";
   std::filesystem::create_directories(dir);
   for (auto _ : state) {
-    for (const auto& [name, fig] : figure_set()) so::save_figure(fig, dir / (name + ".png"));
+    for (const auto& [name, fig] : figure_set())
+      so::save_figure(fig, dir / (name + ".png"), renderer);
   }
 }
-BENCHMARK(BM_SaveSet)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SaveSet)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -171,6 +171,26 @@ class Shader {
     std::copy_n(c.corners, 4, corners_.begin());
   }
 
+  // Pixels x0 .. x1-1 of row py, all of whose samples are covered.
+  void span(Frame& frame, int py, int x0, int x1) const {
+    if (batch_.kind == BatchKind::solid && flat_) {
+      for (int px = x0; px < x1; ++px) frame.shade(px, py, kAll, solid_);
+      return;
+    }
+    if (batch_.kind == BatchKind::field_grid) {
+      const float gy = corners_[2] + 1.0f - std::clamp(static_cast<float>(v_.at(x0, py)), 0.f, 1.f);
+      const GridRow row = grid_row(gy);
+      for (int px = x0; px < x1; ++px) {
+        const float gx = std::clamp(static_cast<float>(u_.at(px, py)), corners_[0], corners_[1]);
+        frame.shade(px, py, kAll, map_color(row.at(gx)));
+      }
+      return;
+    }
+    Src s;
+    for (int px = x0; px < x1; ++px)
+      if (at(px, py, s)) frame.shade(px, py, kAll, s);
+  }
+
   // False where the pixel leaves the frame unchanged (no text coverage).
   bool at(int px, int py, Src& out) const {
     switch (batch_.kind) {
@@ -223,20 +243,31 @@ class Shader {
     return {mix(p.r, q.r), mix(p.g, q.g), mix(p.b, q.b), 255};
   }
 
-  // The grid texture's linear filter, texel centres at integral (gx, gy), clamped to the edge.
-  float grid_value(float gx, float gy) const {
+  // The grid texture's linear filter, texel centres at integral (gx, gy), clamped to the edge:
+  // first the two rows around gy, then along x.
+  struct GridRow {
+    const float *lower, *upper;
+    float wy;
+    int nx;
+    float at(float gx) const {
+      const float fx = std::floor(gx), wx = gx - fx;
+      const int x0 = std::clamp(static_cast<int>(fx), 0, nx - 1);
+      const int x1 = std::clamp(static_cast<int>(fx) + 1, 0, nx - 1);
+      const float b = lower[x0] + (lower[x1] - lower[x0]) * wx;
+      const float u = upper[x0] + (upper[x1] - upper[x0]) * wx;
+      return b + (u - b) * wy;
+    }
+  };
+  GridRow grid_row(float gy) const {
     const int nx = grid_->nx, ny = grid_->ny;
-    const float fx = std::floor(gx), fy = std::floor(gy);
-    const float wx = gx - fx, wy = gy - fy;
-    const int x0 = std::clamp(static_cast<int>(fx), 0, nx - 1);
-    const int x1 = std::clamp(static_cast<int>(fx) + 1, 0, nx - 1);
+    const float fy = std::floor(gy);
     const int y0 = std::clamp(static_cast<int>(fy), 0, ny - 1);
     const int y1 = std::clamp(static_cast<int>(fy) + 1, 0, ny - 1);
     const float* t = grid_->t.data();
-    const float b = t[y0 * nx + x0] + (t[y0 * nx + x1] - t[y0 * nx + x0]) * wx;
-    const float u = t[y1 * nx + x0] + (t[y1 * nx + x1] - t[y1 * nx + x0]) * wx;
-    return b + (u - b) * wy;
+    return {t + static_cast<std::size_t>(y0) * nx, t + static_cast<std::size_t>(y1) * nx, gy - fy,
+            nx};
   }
+  float grid_value(float gx, float gy) const { return grid_row(gy).at(gx); }
 
   const Batch& batch_;
   const TextBitmap* bitmap_ = nullptr;
@@ -295,15 +326,31 @@ void draw_rectangle(Frame& frame, const Shader& shader, const Vertex* v, const B
   const int py1 = std::min<int>(clip.y1, static_cast<int>(Y1 / kOne) + 2);
   if (px0 >= px1 || py0 >= py1) return;
   std::vector<unsigned> xm(static_cast<std::size_t>(px1 - px0));
-  for (int px = px0; px < px1; ++px) xm[px - px0] = axis_mask(px, X0, X1, kSx, false);
+  int in0 = px1, in1 = px1;  // the columns all of whose samples are inside
+  for (int px = px0; px < px1; ++px) {
+    xm[px - px0] = axis_mask(px, X0, X1, kSx, false);
+    if (xm[px - px0] == kAll) {
+      if (in0 == px1) in0 = px;
+      in1 = px + 1;
+    }
+  }
   Src s;
-  for (int py = py0; py < py1; ++py) {
-    const unsigned ym = axis_mask(py, Y0, Y1, kSy, true);
-    if (ym == 0) continue;
-    for (int px = px0; px < px1; ++px) {
+  auto edge = [&](int x0, int x1, int py, unsigned ym) {
+    for (int px = x0; px < x1; ++px) {
       const unsigned m = xm[px - px0] & ym;
       if (m != 0 && shader.at(px, py, s)) frame.shade(px, py, m, s);
     }
+  };
+  for (int py = py0; py < py1; ++py) {
+    const unsigned ym = axis_mask(py, Y0, Y1, kSy, true);
+    if (ym == 0) continue;
+    if (ym != kAll || in0 >= in1) {
+      edge(px0, px1, py, ym);
+      continue;
+    }
+    edge(px0, in0, py, ym);
+    shader.span(frame, py, in0, in1);
+    edge(in1, px1, py, ym);
   }
 }
 
