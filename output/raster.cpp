@@ -58,7 +58,9 @@ class Frame {
     std::uint32_t word;
     std::memcpy(&word, bg, 4);
     std::fill_n(reinterpret_cast<std::uint32_t*>(px_), static_cast<std::size_t>(w_) * h_, word);
-    split_.assign(static_cast<std::size_t>(w_) * h_, 0);
+    // resolve() leaves every entry 0, so only a larger frame needs zeroing.
+    if (split_.size() < static_cast<std::size_t>(w_) * h_)
+      split_.assign(static_cast<std::size_t>(w_) * h_, 0);
     pool_.clear();
   }
 
@@ -91,6 +93,7 @@ class Frame {
     for (std::size_t k = 0; k < pool_.size(); ++k) {
       const Samples& s = pool_[k];
       if (split_[s.pixel] != k + 1) continue;
+      split_[s.pixel] = 0;
       std::uint8_t* d = px_ + 4 * static_cast<std::size_t>(s.pixel);
       for (int c = 0; c < 3; ++c) {
         const int sum = s.rgb[c] + s.rgb[3 + c] + s.rgb[6 + c] + s.rgb[9 + c];
@@ -179,10 +182,20 @@ class Shader {
     }
     if (batch_.kind == BatchKind::field_grid) {
       const float gy = corners_[2] + 1.0f - std::clamp(static_cast<float>(v_.at(x0, py)), 0.f, 1.f);
+      // The row's values at the nodes first; then one interpolation along x a pixel.
       const GridRow row = grid_row(gy);
+      const int c0 = std::clamp(static_cast<int>(corners_[0]), 0, row.nx - 1);
+      const int c1 = std::clamp(static_cast<int>(corners_[1]) + 1, c0, row.nx - 1);
+      column_.resize(static_cast<std::size_t>(c1 - c0 + 2));
+      for (int c = c0; c <= c1; ++c)
+        column_[c - c0] = row.lower[c] + (row.upper[c] - row.lower[c]) * row.wy;
+      column_[c1 - c0 + 1] = column_[c1 - c0];
       for (int px = x0; px < x1; ++px) {
         const float gx = std::clamp(static_cast<float>(u_.at(px, py)), corners_[0], corners_[1]);
-        frame.shade(px, py, kAll, map_color(row.at(gx)));
+        const float fx = std::floor(gx);
+        const int k = std::clamp(static_cast<int>(fx), c0, c1) - c0;
+        const float value = column_[k] + (column_[k + 1] - column_[k]) * (gx - fx);
+        frame.shade(px, py, kAll, map_color(value));
       }
       return;
     }
@@ -231,14 +244,17 @@ class Shader {
   }
 
  private:
+  // The 256-texel colour texture's linear filter as llvmpipe applies it to 8-bit texels: the
+  // weight rounded to 1/256.
   Src map_color(float value) const {
-    const float t = std::clamp((value - batch_.lo) / (batch_.hi - batch_.lo), 0.0f, 1.0f) * 255.0f;
-    const int i = std::min(static_cast<int>(t), 254);
-    const float f = t - static_cast<float>(i);
+    const float t = std::clamp((value - batch_.lo) / (batch_.hi - batch_.lo), 0.0f, 1.0f);
+    const int fixed = static_cast<int>(t * (255.0f * 256.0f) + 0.5f);
+    const int i = std::min(fixed >> 8, 254);
+    const int w = fixed - i * 256;
     const Rgb& p = map_->table[i];
     const Rgb& q = map_->table[i + 1];
-    auto mix = [f](std::uint8_t a, std::uint8_t b) {
-      return static_cast<std::uint8_t>(a + (b - a) * f + 0.5f);
+    auto mix = [w](std::uint8_t a, std::uint8_t b) {
+      return static_cast<std::uint8_t>((a * (256 - w) + b * w + 128) >> 8);
     };
     return {mix(p.r, q.r), mix(p.g, q.g), mix(p.b, q.b), 255};
   }
@@ -278,6 +294,7 @@ class Shader {
   Src solid_{};
   Plane r_, g_, b_, a_, u_, v_;
   std::array<float, 4> corners_{};
+  mutable std::vector<float> column_;
 };
 
 bool same(const Vertex& a, const Vertex& b) { return std::memcmp(&a, &b, sizeof(Vertex)) == 0; }
