@@ -61,7 +61,27 @@ class Frame {
     // resolve() leaves every entry 0, so only a larger frame needs zeroing.
     if (split_.size() < static_cast<std::size_t>(w_) * h_)
       split_.assign(static_cast<std::size_t>(w_) * h_, 0);
+    words_ = (w_ + 63) / 64;
+    if (bits_.size() < static_cast<std::size_t>(words_) * h_)
+      bits_.assign(static_cast<std::size_t>(words_) * h_, 0);
     pool_.clear();
+  }
+
+  // Pixels x0 .. x1-1 of row y, all of whose samples are covered, coloured by colour(x, Src&)
+  // (false: unchanged). Rows are scanned through the bitmap of split pixels, not split_.
+  template <typename Colour>
+  void span(int y, int x0, int x1, const Colour& colour) {
+    const std::uint64_t* bits = bits_.data() + static_cast<std::size_t>(y) * words_;
+    std::uint8_t* row = px_ + static_cast<std::size_t>(y) * w_ * 4;
+    Src s;
+    for (int x = x0; x < x1; ++x) {
+      if (!colour(x, s)) continue;
+      if ((bits[x >> 6] >> (x & 63) & 1) == 0) {
+        put(row + 4 * x, s);
+      } else {
+        shade(x, y, kAll, s);
+      }
+    }
   }
 
   void shade(int x, int y, unsigned mask, Src s) {
@@ -74,10 +94,12 @@ class Frame {
       }
       if (s.a == 255) {
         split_[i] = 0;
+        bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)] &= ~(std::uint64_t{1} << (x & 63));
         put(px_ + 4 * i, s);
         return;
       }
     } else if (k == 0) {
+      bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)] |= std::uint64_t{1} << (x & 63);
       Samples fresh;
       fresh.pixel = static_cast<std::uint32_t>(i);
       for (int j = 0; j < 4; ++j) std::memcpy(fresh.rgb.data() + 3 * j, px_ + 4 * i, 3);
@@ -94,6 +116,9 @@ class Frame {
       const Samples& s = pool_[k];
       if (split_[s.pixel] != k + 1) continue;
       split_[s.pixel] = 0;
+      const std::uint32_t x = s.pixel % static_cast<std::uint32_t>(w_);
+      const std::uint32_t y = s.pixel / static_cast<std::uint32_t>(w_);
+      bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)] = 0;
       std::uint8_t* d = px_ + 4 * static_cast<std::size_t>(s.pixel);
       for (int c = 0; c < 3; ++c) {
         const int sum = s.rgb[c] + s.rgb[3 + c] + s.rgb[6 + c] + s.rgb[9 + c];
@@ -110,6 +135,8 @@ class Frame {
   int w_ = 0, h_ = 0;
   std::uint8_t* px_ = nullptr;
   std::vector<std::uint32_t> split_;  // 0: whole pixel; k: its samples are pool_[k - 1]
+  std::vector<std::uint64_t> bits_;   // a bit a pixel: split_ is not 0
+  int words_ = 0;                     // of bits_ a row
   std::vector<Samples> pool_;
 };
 
@@ -177,7 +204,10 @@ class Shader {
   // Pixels x0 .. x1-1 of row py, all of whose samples are covered.
   void span(Frame& frame, int py, int x0, int x1) const {
     if (batch_.kind == BatchKind::solid && flat_) {
-      for (int px = x0; px < x1; ++px) frame.shade(px, py, kAll, solid_);
+      frame.span(py, x0, x1, [this](int, Src& s) {
+        s = solid_;
+        return true;
+      });
       return;
     }
     if (batch_.kind == BatchKind::field_grid) {
@@ -190,18 +220,29 @@ class Shader {
       for (int c = c0; c <= c1; ++c)
         column_[c - c0] = row.lower[c] + (row.upper[c] - row.lower[c]) * row.wy;
       column_[c1 - c0 + 1] = column_[c1 - c0];
-      for (int px = x0; px < x1; ++px) {
+      frame.span(py, x0, x1, [&](int px, Src& s) {
         const float gx = std::clamp(static_cast<float>(u_.at(px, py)), corners_[0], corners_[1]);
         const float fx = std::floor(gx);
         const int k = std::clamp(static_cast<int>(fx), c0, c1) - c0;
-        const float value = column_[k] + (column_[k + 1] - column_[k]) * (gx - fx);
-        frame.shade(px, py, kAll, map_color(value));
-      }
+        s = map_color(column_[k] + (column_[k + 1] - column_[k]) * (gx - fx));
+        return true;
+      });
       return;
     }
-    Src s;
-    for (int px = x0; px < x1; ++px)
-      if (at(px, py, s)) frame.shade(px, py, kAll, s);
+    if (batch_.kind == BatchKind::text && v_.a == 0 && u_.b == 0) {
+      // Upright text: one bitmap row a pixel row.
+      const int w = bitmap_->width, h = bitmap_->height;
+      const int ty = std::clamp(static_cast<int>(std::floor(v_.at(x0, py) * h)), 0, h - 1);
+      const std::uint8_t* coverage = bitmap_->alpha.data() + static_cast<std::size_t>(ty) * w;
+      frame.span(py, x0, x1, [&](int px, Src& s) {
+        const int tx = std::clamp(static_cast<int>(std::floor(u_.at(px, py) * w)), 0, w - 1);
+        if (coverage[tx] == 0) return false;
+        s = src(color_[0], color_[1], color_[2], color_[3] * (coverage[tx] / 255.0f));
+        return true;
+      });
+      return;
+    }
+    frame.span(py, x0, x1, [&](int px, Src& s) { return at(px, py, s); });
   }
 
   // False where the pixel leaves the frame unchanged (no text coverage).
