@@ -9,16 +9,20 @@
 
 #include "output/figure.hpp"
 #include "output/render_target.hpp"
+#include "tests/output/image_diff.hpp"
 #include "tests/output/synthetic.hpp"
 
 namespace so = stiffmap::output;
 
 namespace {
 
+// Each example is drawn by both renderers, which must agree (image_diff.hpp); the CPU one, which
+// save_figure uses, is kept.
 void keep(const so::Figure& figure, const std::string& name) {
-  const so::Image image = so::render_figure(figure);
+  const so::Image image = so::render_figure(figure, so::Renderer::cpu);
   EXPECT_EQ(image.width, figure.width);
   EXPECT_EQ(image.height, figure.height);
+  image_diff::expect_equivalent(image, so::render_figure(figure, so::Renderer::gl));
   if (const char* dir = std::getenv("STIFFMAP_FIGURE_DIR"); dir != nullptr && *dir != '\0') {
     std::filesystem::create_directories(dir);
     so::write_png(image, std::filesystem::path(dir) / name);
