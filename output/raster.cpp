@@ -455,14 +455,22 @@ void draw_triangle(Frame& frame, const Shader& shader, const Vertex* v, const Bo
       }
     }
     const int x0 = static_cast<int>(lo), x1 = static_cast<int>(hi);
+    if (x0 >= x1) continue;
+    // e[i][k] - bias: edge i at sample k of pixel px, stepped along the row; a sample is inside
+    // when none of its three is negative.
+    std::int64_t e[3][4];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 4; ++k)
+        e[i][k] = A[i] * (static_cast<std::int64_t>(x0) * kOne + kSx[k]) +
+                  B[i] * (static_cast<std::int64_t>(py) * kOne + kSy[k]) + C[i] - bias[i];
+    const std::int64_t step[3] = {A[0] * kOne, A[1] * kOne, A[2] * kOne};
     for (int px = x0; px < x1; ++px) {
       unsigned m = 0;
       for (int k = 0; k < 4; ++k) {
-        const std::int64_t sx = static_cast<std::int64_t>(px) * kOne + kSx[k];
-        const std::int64_t sy = static_cast<std::int64_t>(py) * kOne + kSy[k];
-        bool in = true;
-        for (int i = 0; i < 3 && in; ++i) in = A[i] * sx + B[i] * sy + C[i] >= bias[i];
-        if (in) m |= 1u << k;
+        m |= static_cast<unsigned>((e[0][k] | e[1][k] | e[2][k]) >= 0) << k;
+        e[0][k] += step[0];
+        e[1][k] += step[1];
+        e[2][k] += step[2];
       }
       if (m != 0 && shader.at(px, py, s)) frame.shade(px, py, m, s);
     }
