@@ -168,6 +168,33 @@ Plane plane(const Vertex* v, float Vertex::*f) {
 
 std::int64_t snap(float v) { return std::llround(static_cast<double>(v) * kOne); }
 
+// The 256-texel colour texture's linear filter as llvmpipe applies it to 8-bit texels, with the
+// weight rounded to 1/256: one entry for each of the 255 * 256 + 1 filter positions.
+constexpr int kLutSteps = 255 * 256;
+
+const std::vector<Rgb>& lookup_table(const ColorMap& map) {
+  struct Entry {
+    std::array<Rgb, 256> table;
+    std::vector<Rgb> lut;
+  };
+  thread_local std::vector<Entry> cache;
+  for (const Entry& e : cache)
+    if (e.table == map.table) return e.lut;
+  Entry e{map.table, std::vector<Rgb>(kLutSteps + 1)};
+  for (int fixed = 0; fixed <= kLutSteps; ++fixed) {
+    const int i = std::min(fixed >> 8, 254);
+    const int w = fixed - i * 256;
+    auto mix = [w](std::uint8_t a, std::uint8_t b) {
+      return static_cast<std::uint8_t>((a * (256 - w) + b * w + 128) >> 8);
+    };
+    const Rgb& p = map.table[i];
+    const Rgb& q = map.table[i + 1];
+    e.lut[fixed] = {mix(p.r, q.r), mix(p.g, q.g), mix(p.b, q.b)};
+  }
+  cache.push_back(std::move(e));
+  return cache.back().lut;
+}
+
 // The colour of one primitive at a pixel, set up once per triangle or rectangle.
 class Shader {
  public:
@@ -176,9 +203,10 @@ class Shader {
       if (batch.kind == BatchKind::text) {
         bitmap_ = scene.bitmaps.at(batch.resource);
       } else {
-        map_ = scene.color_maps.at(batch.resource);
+        lut_ = lookup_table(*scene.color_maps.at(batch.resource)).data();
       }
     }
+    scale_ = 1.0f / (batch.hi - batch.lo);
     if (batch.kind == BatchKind::field_grid) grid_ = &scene.value_grids.at(batch.grid);
   }
 
@@ -285,19 +313,10 @@ class Shader {
   }
 
  private:
-  // The 256-texel colour texture's linear filter as llvmpipe applies it to 8-bit texels: the
-  // weight rounded to 1/256.
   Src map_color(float value) const {
-    const float t = std::clamp((value - batch_.lo) / (batch_.hi - batch_.lo), 0.0f, 1.0f);
-    const int fixed = static_cast<int>(t * (255.0f * 256.0f) + 0.5f);
-    const int i = std::min(fixed >> 8, 254);
-    const int w = fixed - i * 256;
-    const Rgb& p = map_->table[i];
-    const Rgb& q = map_->table[i + 1];
-    auto mix = [w](std::uint8_t a, std::uint8_t b) {
-      return static_cast<std::uint8_t>((a * (256 - w) + b * w + 128) >> 8);
-    };
-    return {mix(p.r, q.r), mix(p.g, q.g), mix(p.b, q.b), 255};
+    const float t = std::clamp((value - batch_.lo) * scale_, 0.0f, 1.0f);
+    const Rgb& c = lut_[static_cast<int>(t * kLutSteps + 0.5f)];
+    return {c.r, c.g, c.b, 255};
   }
 
   // The grid texture's linear filter, texel centres at integral (gx, gy), clamped to the edge:
@@ -328,7 +347,8 @@ class Shader {
 
   const Batch& batch_;
   const TextBitmap* bitmap_ = nullptr;
-  const ColorMap* map_ = nullptr;
+  const Rgb* lut_ = nullptr;
+  float scale_ = 1;
   const ValueGrid* grid_ = nullptr;
   bool flat_ = true;
   std::array<float, 4> color_{};
