@@ -44,7 +44,9 @@ void put(std::uint8_t* d, Src s) {
   d[2] = static_cast<std::uint8_t>(std::min(255, mul255(s.b, s.a) + mul255(d[2], ia)));
 }
 
-// The frame: one RGBA pixel each, and four RGB samples for the pixels an edge has crossed.
+// The frame: one RGBA pixel each, and four RGB samples for the pixels an edge has crossed. Such a
+// "split" pixel is marked in a bitmap and its own four bytes hold the index of its samples until
+// resolve() writes their average there.
 class Frame {
  public:
   void begin(const Scene& scene, Image& image) {
@@ -58,17 +60,15 @@ class Frame {
     std::uint32_t word;
     std::memcpy(&word, bg, 4);
     std::fill_n(reinterpret_cast<std::uint32_t*>(px_), static_cast<std::size_t>(w_) * h_, word);
-    // resolve() leaves every entry 0, so only a larger frame needs zeroing.
-    if (split_.size() < static_cast<std::size_t>(w_) * h_)
-      split_.assign(static_cast<std::size_t>(w_) * h_, 0);
     words_ = (w_ + 63) / 64;
+    // resolve() clears every bit it finds set, so only a larger frame needs zeroing.
     if (bits_.size() < static_cast<std::size_t>(words_) * h_)
       bits_.assign(static_cast<std::size_t>(words_) * h_, 0);
     pool_.clear();
   }
 
   // Pixels x0 .. x1-1 of row y, all of whose samples are covered, coloured by colour(x, Src&)
-  // (false: unchanged). Rows are scanned through the bitmap of split pixels, not split_.
+  // (false: unchanged).
   template <typename Colour>
   void span(int y, int x0, int x1, const Colour& colour) {
     const std::uint64_t* bits = bits_.data() + static_cast<std::size_t>(y) * words_;
@@ -86,27 +86,32 @@ class Frame {
 
   void shade(int x, int y, unsigned mask, Src s) {
     const std::size_t i = static_cast<std::size_t>(y) * w_ + x;
-    std::uint32_t k = split_[i];
-    if (mask == kAll) {
-      if (k == 0) {
-        put(px_ + 4 * i, s);
+    std::uint64_t& word = bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)];
+    const std::uint64_t bit = std::uint64_t{1} << (x & 63);
+    std::uint8_t* pixel = px_ + 4 * i;
+    std::uint32_t k;
+    if ((word & bit) == 0) {
+      if (mask == kAll) {
+        put(pixel, s);
         return;
       }
-      if (s.a == 255) {
-        split_[i] = 0;
-        bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)] &= ~(std::uint64_t{1} << (x & 63));
-        put(px_ + 4 * i, s);
-        return;
-      }
-    } else if (k == 0) {
-      bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)] |= std::uint64_t{1} << (x & 63);
       Samples fresh;
       fresh.pixel = static_cast<std::uint32_t>(i);
-      for (int j = 0; j < 4; ++j) std::memcpy(fresh.rgb.data() + 3 * j, px_ + 4 * i, 3);
+      for (int j = 0; j < 4; ++j) std::memcpy(fresh.rgb.data() + 3 * j, pixel, 3);
+      k = static_cast<std::uint32_t>(pool_.size());
       pool_.push_back(fresh);
-      k = split_[i] = static_cast<std::uint32_t>(pool_.size());
+      std::memcpy(pixel, &k, 4);
+      word |= bit;
+    } else {
+      if (mask == kAll && s.a == 255) {
+        word &= ~bit;
+        pixel[3] = 255;
+        put(pixel, s);
+        return;
+      }
+      std::memcpy(&k, pixel, 4);
     }
-    std::uint8_t* samples = pool_[k - 1].rgb.data();
+    std::uint8_t* samples = pool_[k].rgb.data();
     for (int j = 0; j < 4; ++j)
       if (mask & (1u << j)) put(samples + 3 * j, s);
   }
@@ -114,16 +119,21 @@ class Frame {
   void resolve() {
     for (std::size_t k = 0; k < pool_.size(); ++k) {
       const Samples& s = pool_[k];
-      if (split_[s.pixel] != k + 1) continue;
-      split_[s.pixel] = 0;
       const std::uint32_t x = s.pixel % static_cast<std::uint32_t>(w_);
       const std::uint32_t y = s.pixel / static_cast<std::uint32_t>(w_);
-      bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)] = 0;
+      std::uint64_t& word = bits_[static_cast<std::size_t>(y) * words_ + (x >> 6)];
+      const std::uint64_t bit = std::uint64_t{1} << (x & 63);
       std::uint8_t* d = px_ + 4 * static_cast<std::size_t>(s.pixel);
+      std::uint32_t stored;
+      std::memcpy(&stored, d, 4);
+      // An entry left behind when its pixel was covered whole again (and perhaps split anew).
+      if ((word & bit) == 0 || stored != k) continue;
+      word &= ~bit;
       for (int c = 0; c < 3; ++c) {
         const int sum = s.rgb[c] + s.rgb[3 + c] + s.rgb[6 + c] + s.rgb[9 + c];
         d[c] = static_cast<std::uint8_t>((sum + 2) / 4);
       }
+      d[3] = 255;
     }
   }
 
@@ -134,9 +144,8 @@ class Frame {
   };
   int w_ = 0, h_ = 0;
   std::uint8_t* px_ = nullptr;
-  std::vector<std::uint32_t> split_;  // 0: whole pixel; k: its samples are pool_[k - 1]
-  std::vector<std::uint64_t> bits_;   // a bit a pixel: split_ is not 0
-  int words_ = 0;                     // of bits_ a row
+  std::vector<std::uint64_t> bits_;  // a bit a pixel: split
+  int words_ = 0;                    // of bits_ a row
   std::vector<Samples> pool_;
 };
 
