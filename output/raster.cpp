@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <stdexcept>
 #include <vector>
 
 namespace stiffmap::output {
@@ -509,6 +510,8 @@ void draw_triangle(Frame& frame, const Shader& shader, const Vertex* v, const Bo
 }  // namespace
 
 void raster_scene(const Scene& scene, Image& image) {
+  if (scene.width <= 0 || scene.height <= 0)
+    throw std::invalid_argument("figure size must be positive");
   thread_local Frame frame;
   frame.begin(scene, image);
   const Bounds whole{0, 0, scene.width, scene.height};

@@ -10,7 +10,7 @@ namespace stiffmap::output {
 // colour computed once a pixel at its centre, source-alpha blending per sample (blending off for
 // fields), samples averaged. A pixel is kept as four samples only once an edge crosses it, so the
 // cost follows the drawn area and edges rather than 4x the frame. Deterministic; thread-safe
-// (buffers are per thread).
+// (buffers are per thread). Throws std::invalid_argument for an empty frame.
 void raster_scene(const Scene& scene, Image& image);
 Image raster_scene(const Scene& scene);
 

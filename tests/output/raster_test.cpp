@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -114,6 +115,10 @@ TEST(Raster, SceneAfterALargerOneMatchesAFreshThread) {
   const so::Image again = so::raster_scene(small);
   EXPECT_TRUE(again.rgba == fresh.rgba);
   EXPECT_EQ(again.width, 300);
+}
+
+TEST(Raster, RefusesAnEmptyFrame) {
+  EXPECT_THROW(so::raster_scene(so::Canvas(0, 10).scene()), std::invalid_argument);
 }
 
 TEST(Raster, SaveFigureWritesTheCpuRender) {
