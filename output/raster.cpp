@@ -272,10 +272,16 @@ class Shader {
       const int w = bitmap_->width, h = bitmap_->height;
       const int ty = std::clamp(static_cast<int>(std::floor(v_.at(x0, py) * h)), 0, h - 1);
       const std::uint8_t* coverage = bitmap_->alpha.data() + static_cast<std::size_t>(ty) * w;
+      int last = -1;  // coverage of the previous pixel, whose colour `memo` is
+      Src memo{};
       frame.span(py, x0, x1, [&](int px, Src& s) {
         const int tx = std::clamp(static_cast<int>(std::floor(u_.at(px, py) * w)), 0, w - 1);
         if (coverage[tx] == 0) return false;
-        s = src(color_[0], color_[1], color_[2], color_[3] * (coverage[tx] / 255.0f));
+        if (coverage[tx] != last) {
+          last = coverage[tx];
+          memo = src(color_[0], color_[1], color_[2], color_[3] * (coverage[tx] / 255.0f));
+        }
+        s = memo;
         return true;
       });
       return;
@@ -467,17 +473,22 @@ void draw_triangle(Frame& frame, const Shader& shader, const Vertex* v, const Bo
   const int py0 = std::max<int>(clip.y0, static_cast<int>(ymin / kOne) - 1);
   const int py1 = std::min<int>(clip.y1, static_cast<int>(ymax / kOne) + 2);
   if (px0 >= px1 || py0 >= py1) return;
+  // Where edge i crosses y (pixels): x = x_at_0[i] + slope[i] * y.
+  double x_at_0[3], slope[3];
+  for (int i = 0; i < 3; ++i) {
+    if (A[i] == 0) continue;
+    const double inv = -1.0 / (static_cast<double>(A[i]) * kOne);
+    x_at_0[i] = static_cast<double>(C[i]) * inv;
+    slope[i] = static_cast<double>(B[i]) * kOne * inv;
+  }
   Src s;
   for (int py = py0; py < py1; ++py) {
     // The pixels of this row any sample can fall in: each edge bounds x on the row's sample rows.
     double lo = px0, hi = px1;
     for (int i = 0; i < 3; ++i) {
       if (A[i] == 0) continue;
-      double bound = A[i] > 0 ? 1e300 : -1e300;
-      for (int y : {0, kOne}) {
-        const double x = -(static_cast<double>(B[i]) * (py * kOne + y) + C[i]) / A[i] / kOne;
-        bound = A[i] > 0 ? std::min(bound, x) : std::max(bound, x);
-      }
+      const double top = x_at_0[i] + slope[i] * py, bottom = top + slope[i];
+      const double bound = A[i] > 0 ? std::min(top, bottom) : std::max(top, bottom);
       if (A[i] > 0) {
         lo = std::max(lo, std::floor(bound) - 1);
       } else {
