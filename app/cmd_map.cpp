@@ -1,4 +1,5 @@
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "app/commands.hpp"
@@ -97,6 +98,19 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
   const auto& c = r.summary["counts"];
   std::cout << "stiffmap map: " << r.poses << " poses (" << c["reachable"].get<std::size_t>()
             << " reachable) in " << r.seconds << " s; results in " << args.out << "/\n";
+  // FE numbers the solver cannot vouch for are in the files, marked; the run is not "good".
+  std::size_t uncertified = 0;
+  const nlohmann::json certificate = r.summary.value("fe_certificate", nlohmann::json::object());
+  for (const auto& [variant, counts] : certificate.items())
+    uncertified +=
+        counts.value("not_certified", std::size_t{0}) + counts.value("failed", std::size_t{0});
+  if (uncertified > 0) {
+    std::cerr << "stiffmap map: " << uncertified
+              << " FE results are not certified or failed (fe_*_certified = 0 or an error in "
+                 "map.csv's note; counts under fe_certificate in summary.json): those numbers are "
+                 "unverified\n";
+    return kExitFailure;
+  }
   return kExitOk;
 }
 

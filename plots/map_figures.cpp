@@ -34,8 +34,8 @@ struct MapData {
   const compare::Settings& settings;
   std::string load_text;         // "load at B: Fx = 0 N, ..."
   std::string certificate_text;  // " — N poses not certified" (FE failed or not certified), or ""
-  // The grid indices drawn: all of them, unless the grid has more points along an axis than
-  // half the figure has pixels; then every stride-th (and the last), as a pixel cannot show more.
+  // The grid indices drawn: all of them, unless the grid has more points along an axis than a
+  // quarter of the figure's pixels; then every stride-th (and the last): a pixel shows no more.
   std::vector<std::size_t> ix, iy;
   std::size_t stride = 1;
 };
@@ -49,7 +49,9 @@ std::vector<std::size_t> sampled(std::size_t n, std::size_t stride) {
 
 MapData view(const MapFields& f, const FigureOptions& o) {
   MapData d{f, f.grid().x_mm, f.grid().y_mm, f.settings(), "", "", {}, {}, 1};
-  const std::size_t cap_x = std::max(2, o.width / 2), cap_y = std::max(2, o.height / 2);
+  // A panel is at most about a third of the figure along each axis: a quarter of its pixels
+  // keeps about one grid cell a pixel, and the renderer's memory bounded (~300 B a cell).
+  const std::size_t cap_x = std::max(2, o.width / 4), cap_y = std::max(2, o.height / 4);
   d.stride = std::max((d.x_mm.size() + cap_x - 1) / cap_x, (d.y_mm.size() + cap_y - 1) / cap_y);
   d.stride = std::max<std::size_t>(1, d.stride);
   d.ix = sampled(d.x_mm.size(), d.stride);

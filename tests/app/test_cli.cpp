@@ -199,3 +199,27 @@ TEST(Cli, MapRowsAgreeWithPoint) {
   }
   EXPECT_EQ(rows, 9);
 }
+
+// A map whose FE results the solver cannot vouch for keeps its files, marks those poses and
+// exits 1: at 1000 elements a link the static residual is beyond its bound (docs/fem.md).
+TEST(Cli, MapWithUncertifiedFeResultsExitsOneAndMarksThem) {
+  const auto dir = scratch();
+  const auto r = stiffmap(
+      "--set fe.elements_per_link=1000 map --grid 2x1 --region 0:10,550:550 "
+      "--model fe --variant no_passive --no-figures --no-fe-error --out " +
+          (dir / "m").string(),
+      dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("not certified"), std::string::npos) << r.err;
+  const std::string csv = cli::slurp(dir / "m" / "map.csv");
+  const auto header = csv.substr(0, csv.find('\n'));
+  EXPECT_NE(header.find("fe_no_passive_certified"), std::string::npos);
+  EXPECT_NE(cli::slurp(dir / "m" / "summary.json").find("\"not_certified\": 2"), std::string::npos);
+
+  const auto ok = stiffmap(
+      "map --grid 2x1 --region 0:10,550:550 --model fe --variant no_passive "
+      "--no-figures --out " +
+          (dir / "ok").string(),
+      dir);
+  EXPECT_EQ(ok.status, 0) << "the default mesh is certified: " << ok.err;
+}
