@@ -1,5 +1,6 @@
 #include "plots/map_fields.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -23,6 +24,8 @@ MapFields::MapFields(const compare::Settings& settings, const compare::Selection
     for (auto v : compare::kVariants)
       if (s.has(m, v))
         for (int q = 0; q < 3; ++q) values_[field::result(m, v, q)].assign(n, kNaNf);
+  for (auto v : compare::kVariants)
+    if (s.has(ModelKind::Fe, v)) values_[field::lowest_local(v)].assign(n, kNaNf);
   if (s.fe && s.fe_error)
     for (auto v : compare::kVariants)
       if (s.has(v))
@@ -67,6 +70,14 @@ void MapFields::add(std::size_t k, const compare::PoseRecord& p) {
       put(field::fe_error(v, j), r.computed && j < static_cast<int>(r.frequency_disc_rel.size())
                                      ? r.frequency_disc_rel[j]
                                      : kNaN);
+  }
+  for (auto v : compare::kVariants) {
+    if (values_[field::lowest_local(v)].empty()) continue;
+    const auto& r = p.at(ModelKind::Fe, v);
+    const auto& m = r.matched_to_lumped;
+    const bool global = std::find(m.begin(), m.end(), 0) != m.end();
+    put(field::lowest_local(v),
+        r.computed && !r.frequencies_hz.empty() ? (global ? 0.0 : 1.0) : kNaN);
   }
   bool bad = false;
   for (auto v : compare::kVariants) {

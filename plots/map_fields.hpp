@@ -16,7 +16,7 @@ namespace stiffmap::plots {
 
 // The plotted quantities, one index each.
 namespace field {
-constexpr int kCount = 24;
+constexpr int kCount = 26;
 // δx (q = 0), δy (1) in m, f1 (2) in Hz, of a model and variant.
 constexpr int result(compare::ModelKind m, compare::Variant v, int q) {
   return (static_cast<int>(m) * 2 + static_cast<int>(v)) * 3 + q;
@@ -31,6 +31,8 @@ constexpr int frequency_error(compare::Variant v, bool lowest) {
 }
 // The FE's estimated relative discretisation error of mode j + 1's frequency (j = 0, 1).
 constexpr int fe_error(compare::Variant v, int j) { return 20 + static_cast<int>(v) * 2 + j; }
+// 1 where the lowest FE mode is local (paired with no lumped mode), 0 where it is global.
+constexpr int lowest_local(compare::Variant v) { return 24 + static_cast<int>(v); }
 }  // namespace field
 
 class MapFields {

@@ -12,6 +12,7 @@
 #include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
 #include "mechanism/kinematics.hpp"
+#include "output/field.hpp"
 #include "output/figure.hpp"
 
 namespace stiffmap::plots {
@@ -212,9 +213,27 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
   f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
   std::size_t i = 0;
-  for (const auto& [v, title] : vs)
-    f.panels.push_back(heat(panel_letter(i++) + "f₁, " + title,
-                            field(d, field::result(model, v, 2), 1), "f₁", "Hz", scale));
+  for (const auto& [v, title] : vs) {
+    HeatMapPanel panel = heat(panel_letter(i++) + "f₁, " + title,
+                              field(d, field::result(model, v, 2), 1), "f₁", "Hz", scale);
+    // Where the lowest FE mode is a link's own vibration, f₁ is not the mechanism's: outline it.
+    if (model == ModelKind::Fe && has(d, field::lowest_local(v))) {
+      const FieldGrid local = field(d, field::lowest_local(v), 1);
+      bool first = true;
+      for (auto& line : output::contour_lines(local, 0.5)) {
+        output::Overlay o;
+        o.points_mm = std::move(line);
+        o.color = {255, 255, 255};
+        o.width_px = 2.5;
+        o.dashed = true;
+        if (first) o.label = "lowest FE mode local (a link's, no lumped counterpart) inside";
+        first = false;
+        panel.overlays.push_back(std::move(o));
+      }
+      if (!first) panel.title += " (dashed: lowest mode local)";
+    }
+    f.panels.push_back(std::move(panel));
+  }
   output::save_figure(f, path);
   written.push_back(path.string());
 }
