@@ -85,6 +85,10 @@ MapStatistics::MapStatistics(const compare::Selection& s, int fe_modes, double L
         table_.columns()[c].kind == ColumnKind::Estimate)
       error_columns_.push_back(c);
   errors_.resize(error_columns_.size());
+  for (std::size_t c : error_columns_) {
+    const std::string& n = table_.columns()[c].name;
+    error_variant_.push_back(n.find("no_passive") != std::string::npos ? 1 : 0);
+  }
   max_at_mm_.resize(error_columns_.size());
   for (auto& v : lo_) v[0] = v[1] = std::numeric_limits<double>::infinity();
   for (auto& v : hi_) v[0] = v[1] = -std::numeric_limits<double>::infinity();
@@ -95,6 +99,9 @@ void MapStatistics::add(const compare::PoseRecord& p) {
   reachable_ += p.reason == mechanism::Reason::Reachable;
   ++reasons_[std::string(mechanism::to_key(p.reason))];
   for (std::size_t e = 0; e < error_columns_.size(); ++e) {
+    // An FE result the solver cannot vouch for is counted in fe_certificate, not in the errors.
+    const auto& fe = p.r[1][error_variant_[e]];
+    if (fe.computed && !fe.certified) continue;
     compare::Accumulator& a = errors_[e];
     a.add(table_.columns()[error_columns_[e]].get(p), k);
     if (a.count && a.max_at == k) max_at_mm_[e] = {p.x_mm, p.y_mm};

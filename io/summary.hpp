@@ -40,6 +40,7 @@ class MapStatistics {
   compare::Selection selection_;
   MapTable table_;
   std::vector<std::size_t> error_columns_;
+  std::vector<int> error_variant_;  // the FE variant each error column depends on
   std::vector<compare::Accumulator> errors_;
   std::vector<std::array<double, 2>> max_at_mm_;
   std::size_t poses_ = 0, reachable_ = 0;

@@ -6,9 +6,12 @@
 #include <filesystem>
 #include <random>
 
+#include "compare/errors.hpp"
+#include "compare/evaluate.hpp"
 #include "compare/stats.hpp"
 #include "io/append_file.hpp"
 #include "io/columns.hpp"
+#include "io/config.hpp"
 #include "io/csv_reader.hpp"
 #include "io/files.hpp"
 #include "io/summary.hpp"
@@ -149,4 +152,25 @@ TEST(TimingMedians, EqualTheInMemoryMediansInOneOrManyPasses) {
         << "a stop is honoured";
     fs::remove(p);
   }
+}
+
+// An FE result that is not certified is counted under fe_certificate and left out of the error
+// statistics, whose numbers would otherwise rest on it.
+TEST(MapStatistics, UncertifiedFeResultsAreCountedNotAveraged) {
+  const compare::Settings st = settings(Config::defaults());
+  compare::Evaluator ev(st, compare::Selection{});
+  const compare::PoseRecord good = ev.record(0, 550);
+  ASSERT_TRUE(good.at(compare::ModelKind::Fe, compare::Variant::Passive).certified);
+  compare::PoseRecord bad = ev.record(100, 600);
+  bad.at(compare::ModelKind::Fe, compare::Variant::Passive).certified = false;
+  MapStatistics stats(compare::Selection{}, st.fe.modes, st.mech.link[5].length);
+  stats.add(good);
+  stats.add(bad);
+  const auto j = stats.json();
+  EXPECT_EQ(j["fe_certificate"]["fe_passive"]["not_certified"].get<int>(), 1);
+  EXPECT_EQ(j["fe_certificate"]["fe_passive"]["certified"].get<int>(), 1);
+  EXPECT_EQ(j["errors"]["err_passive_f1_rel"]["count"].get<int>(), 1);
+  EXPECT_EQ(j["errors"]["err_no_passive_f1_rel"]["count"].get<int>(), 2);
+  const double want = compare::frequency_error(good, compare::Variant::Passive, 0);
+  EXPECT_EQ(j["errors"]["err_passive_f1_rel"]["mean"].get<double>(), want);
 }
