@@ -371,6 +371,12 @@ struct Stages {
     res.stiffness.topLeftCorner<N, N>() =
         res.compliance.topLeftCorner<N, N>().inverse();  // N <= 3: closed-form inverse
     res.deflection.head<N>() = res.compliance.topLeftCorner<N, N>() * model.load.head<N>();
+    res.static_mass.setZero();
+    if (model.options.static_mass) {
+      const Eigen::MatrixXd& q = m.statics_.reduced_solution();
+      const Eigen::MatrixXd Mq = sys.Mr().selfadjointView<Eigen::Lower>() * q;
+      res.static_mass.topLeftCorner<N, N>() = q.transpose() * Mq;
+    }
     res.seconds.statics = seconds_since(t);
 
     fem::EigenOptions eo;

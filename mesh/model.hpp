@@ -59,8 +59,11 @@ struct Result {
   Eigen::Vector3d deflection = Eigen::Vector3d::Zero();  // under Params' load at B
   Eigen::Matrix3d compliance = Eigen::Matrix3d::Zero();  // columns: unit F_x, F_y, M_z at B
   Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero();   // inverse of the used block
-  std::vector<double> frequencies_hz;                    // k, ascending
-  Eigen::MatrixXd platform_modes;  // 3 x k: B's motion in each M-normalised mode
+  // With Options::static_mass: U^T M U of the static deflection shapes U (unit F_x, F_y, M_z at
+  // B; top-left block without the chain). The Guyan mass at B is stiffness * this * stiffness.
+  Eigen::Matrix3d static_mass = Eigen::Matrix3d::Zero();
+  std::vector<double> frequencies_hz;  // k, ascending
+  Eigen::MatrixXd platform_modes;      // 3 x k: B's motion in each M-normalised mode
   // (kMemberCount + 1) x k: the share of mode j's kinetic energy (phi^T M phi = 1) carried by
   // the elements of member m (sum of phi_e^T M_e phi_e), row static_cast<int>(m); the last row
   // (kPointMassRow) is the point masses'. Each column sums to 1 up to round-off. A member

@@ -17,6 +17,7 @@ struct Options {
   MemberModel cursor = MemberModel::Rigid;
   MemberModel platform = MemberModel::Rigid;
   int modes = 6;
+  bool static_mass = false;  // Result::static_mass (the Guyan reduction onto B)
   // > 0: instead of `modes`, every mode below this frequency (Hz; counted by the Sturm sequence
   // of K_r - (2 pi f)^2 M_r at each pose), at least 3.
   double modes_below_hz = 0;
