@@ -1,7 +1,9 @@
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include "app/commands.hpp"
+#include "io/budget_report.hpp"
 #include "io/point_report.hpp"
 
 namespace stiffmap::app {
@@ -13,10 +15,16 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
   }
   compare::Evaluator evaluator(settings, compare::Selection{});
   const compare::PoseRecord r = evaluator.record(args.x_mm, args.y_mm);
-  if (args.json)
-    std::cout << io::point_json(settings, r).dump(1) << "\n";
-  else
+  std::optional<compare::BudgetRecord> budget;
+  if (args.budget) budget = compare::BudgetEvaluator(settings).record(args.x_mm, args.y_mm);
+  if (args.json) {
+    auto j = io::point_json(settings, r);
+    if (budget) j["budget"] = io::budget_json(*budget);
+    std::cout << j.dump(1) << "\n";
+  } else {
     std::cout << io::point_text(settings, r);
+    if (budget) std::cout << "\n" << io::budget_text(*budget);
+  }
   if (r.reason != mechanism::Reason::Reachable) return kExitUnreachable;
   if (!io::fe_certified(r)) {
     std::cerr << "stiffmap point: error: an FE variant failed or is not certified (see "

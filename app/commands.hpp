@@ -16,6 +16,7 @@ struct PointArgs {
   double x_mm = 0;
   double y_mm = 0;
   bool json = false;
+  bool budget = false;
 };
 
 struct MapArgs {

@@ -97,6 +97,9 @@ int main(int argc, char** argv) {
       ->required();
   point_cmd->add_flag("--json", point.json,
                       "print one JSON document (SI units) instead of a table");
+  point_cmd->add_flag("--budget", point.budget,
+                      "add the error budget: the ladder of models from the paper's lumped model "
+                      "to the full FE, one assumption a rung");
 
   app::MapArgs map;
   auto* map_cmd = cli.add_subcommand(

@@ -1,6 +1,7 @@
 #include "compare/budget.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -74,7 +75,7 @@ struct BudgetEvaluator::Impl {
     o.cursor = o.platform = mesh::MemberModel::Rigid;
     o.element = fem::BeamTheory::EulerBernoulli;
     o.static_mass = true;
-    o.modes = std::max(o.modes, 10);  // the platform-rotation mode is the FE's 7th here
+    o.modes = std::max(o.modes, 12);  // the platform-rotation mode is the FE's 7th to 10th
     for (Rung r : ladder) {
       if (r == Rung::FeCursor) o.cursor = mesh::MemberModel::Beam;
       if (r == Rung::FePlatform) o.platform = mesh::MemberModel::Beam;
@@ -130,6 +131,7 @@ BudgetRecord BudgetEvaluator::record(double x_mm, double y_mm) {
     const Eigen::MatrixXd W = v == 0 ? Eigen::MatrixXd(m.consistent_data.passive.Mx)
                                      : Eigen::MatrixXd(m.consistent_data.no_passive.Mx);
     Eigen::MatrixXd reference;  // 3 x n: the modes followed, in lumped-mode order
+    std::vector<double> reference_hz;
     for (std::size_t r = 0; r < m.ladder.size(); ++r) {
       RungResult& res = out.rungs[r][v];
       Raw raw;
@@ -173,15 +175,25 @@ BudgetRecord BudgetEvaluator::record(double x_mm, double y_mm) {
       }
       res.all_frequencies_hz = raw.hz;
       // Lumped-mode order: each of this rung's modes paired with the rung before's.
-      if (reference.size() == 0) reference = raw.platform;
+      // Score: the MAC on B's motion times the modal mass at B, capped at 1 (a beam platform's
+      // own bending moves its midpoint B more than a rigid mode would, share > 1, and must not win
+      // for that), mildly preferring the nearer frequency.
+      if (reference.size() == 0) {
+        reference = raw.platform;
+        reference_hz = raw.hz;
+      }
       const int k = static_cast<int>(raw.hz.size());
       Eigen::MatrixXd score(n, k);
       for (int i = 0; i < n; ++i) {
         const Eigen::VectorXd a = reference.col(i).head(n);
         const double aa = a.dot(W * a);
         for (int j = 0; j < k; ++j) {
-          const double ab = a.dot(W * raw.platform.col(j).head(n));
-          score(i, j) = aa > 0 ? ab * ab / aa : 0;
+          const Eigen::VectorXd b = raw.platform.col(j).head(n);
+          const double ab = a.dot(W * b), bb = b.dot(W * b);
+          const double mac = aa > 0 && bb > 0 ? ab * ab / (aa * bb) : 0;
+          const double apart = std::abs(std::log(raw.hz[static_cast<std::size_t>(j)] /
+                                                 reference_hz[static_cast<std::size_t>(i)]));
+          score(i, j) = mac * std::min(1.0, bb) / (1 + 0.25 * apart);
         }
       }
       const std::vector<int> match = pair_modes(score, kMinParticipation);
@@ -193,6 +205,7 @@ BudgetRecord BudgetEvaluator::record(double x_mm, double y_mm) {
         res.frequencies_hz[static_cast<std::size_t>(i)] = raw.hz[static_cast<std::size_t>(j)];
         res.platform_modes.col(i) = raw.platform.col(j);
         reference.col(i) = raw.platform.col(j);  // followed up the ladder
+        reference_hz[static_cast<std::size_t>(i)] = raw.hz[static_cast<std::size_t>(j)];
       }
     }
   }

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
@@ -222,4 +223,27 @@ TEST(Cli, MapWithUncertifiedFeResultsExitsOneAndMarksThem) {
           (dir / "ok").string(),
       dir);
   EXPECT_EQ(ok.status, 0) << "the default mesh is certified: " << ok.err;
+}
+
+TEST(Cli, PointBudgetJsonListsTheLadderInOrderWithTheLumpedKeys) {
+  const auto dir = scratch();
+  const auto r = stiffmap("point 0 550 --budget --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("budget"));
+  const std::vector<std::string> want = {"lumped_paper", "lumped_consistent", "guyan",   "fe",
+                                         "fe_cursor",    "fe_platform",       "fe_shear"};
+  ASSERT_EQ(j["budget"].size(), want.size());
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    const auto& rung = j["budget"][k];
+    EXPECT_EQ(rung["rung"], want[k]);
+    for (const char* v : {"passive", "no_passive"})
+      for (const char* key : {"deflection", "compliance", "frequencies_hz"})
+        EXPECT_TRUE(rung[v].contains(key)) << want[k] << " " << v << " " << key;
+    EXPECT_EQ(rung["passive"]["frequencies_hz"].size(), 3u);
+    EXPECT_EQ(rung["no_passive"]["frequencies_hz"].size(), 2u);
+  }
+  // The first rung is the lumped model of `point` itself.
+  EXPECT_EQ(j["budget"][0]["passive"]["frequencies_hz"][0],
+            j["lumped"]["passive"]["frequencies_hz"][0]);
 }
