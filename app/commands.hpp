@@ -33,6 +33,15 @@ struct MapArgs {
   double checkpoint_s = 2;
 };
 
+struct BudgetArgs {
+  std::string region = "-250:250,450:650";  // mm
+  double step_mm = 25;
+  std::string grid;   // NXxNY; overrides step_mm when given
+  std::string steps;  // rung keys, comma-separated; empty: the default ladder
+  std::string out = "results/budget";
+  int threads = 0;
+};
+
 struct RenderArgs {
   std::string dir = "results";
   int width = 1600, height = 1200;  // pixels
@@ -71,6 +80,9 @@ int run_study(const io::Config& config, const compare::Settings& settings, const
 
 // `stiffmap render DIR`: redraw the figures of a map folder.
 int run_render(const RenderArgs& args);
+
+// `stiffmap budget`: the error budget's ladder over a grid (jobs/budget.hpp).
+int run_budget(const io::Config& config, const compare::Settings& settings, const BudgetArgs& args);
 
 // `stiffmap map`: the main job.
 int run_map(const io::Config& config, const compare::Settings& settings, const MapArgs& args);

@@ -129,6 +129,21 @@ int main(int argc, char** argv) {
                     "mesh, n/2 elements a link)");
   map_cmd->add_flag("--no-figures", map.no_figures,
                     "write map.csv, timings.csv and summary.json only (timing runs)");
+  app::BudgetArgs budget;
+  auto* budget_cmd = cli.add_subcommand(
+      "budget",
+      "the error budget: the ladder of models from the paper's lumped model to the full FE, one "
+      "assumption a rung, over a grid: budget.csv, summary.json");
+  budget_cmd->add_option("--region", budget.region, "rectangle, XMIN:XMAX,YMIN:YMAX in mm")
+      ->capture_default_str();
+  budget_cmd->add_option("--step", budget.step_mm, "grid step in mm")->capture_default_str();
+  budget_cmd->add_option("--grid", budget.grid, "NXxNY grid points instead of --step");
+  budget_cmd->add_option("--steps", budget.steps,
+                         "the rungs in order, comma-separated (default lumped_paper, "
+                         "lumped_consistent, guyan, fe, fe_cursor, fe_platform, fe_shear)");
+  budget_cmd->add_option("--out", budget.out, "output folder")->capture_default_str();
+  budget_cmd->add_option("--threads", budget.threads, "worker threads (0 = all cores)")
+      ->capture_default_str();
   app::ConvergeArgs converge;
   auto* converge_cmd = cli.add_subcommand(
       "converge",
@@ -215,6 +230,7 @@ int main(int argc, char** argv) {
       std::cout << config.to_toml();
       return app::kExitOk;
     }
+    if (budget_cmd->parsed()) return app::run_budget(config, settings, budget);
     if (point_cmd->parsed()) {
       if (!parse_finite(x_text, point.x_mm) || !parse_finite(y_text, point.y_mm)) {
         std::cerr << "stiffmap point: error: the pose must be two finite numbers in mm, got X_MM="
