@@ -386,6 +386,27 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
                  impl_->ncv, out);
 }
 
+Status EigenSolver::solve(const System& system, const EigenOptions& options, Modes& out) {
+  const Status st = solve(system.Kr(), system.Mr(), options, out);
+  if (!st.ok() || !options.rayleigh_quotient) return st;
+  Impl& d = *impl_;
+  const int k = static_cast<int>(out.eigenvalues.size());
+  d.work_a.resize(system.num_full());
+  d.work_b.resize(system.num_reduced());
+  for (int j = 0; j < k; ++j) {
+    system.expand(out.shapes.col(j), d.work_a);
+    d.work_b.noalias() = system.Mr() * out.shapes.col(j);
+    const double m = out.shapes.col(j).dot(d.work_b);
+    if (m > 0.0) out.eigenvalues[j] = system.strain_energy(d.work_a) / m;
+  }
+  for (int j = 1; j < k; ++j)
+    for (int i = j; i > 0 && out.eigenvalues[i] < out.eigenvalues[i - 1]; --i) {
+      std::swap(out.eigenvalues[i], out.eigenvalues[i - 1]);
+      out.shapes.col(i).swap(out.shapes.col(i - 1));
+    }
+  return st;
+}
+
 Status EigenSolver::solve_uncertified(const SparseMatrix& Kr, const SparseMatrix& Mr,
                                       const EigenOptions& options, Modes& out) {
   const int n = static_cast<int>(Kr.rows());

@@ -51,6 +51,9 @@ struct EigenOptions {
   // to round-off, lambda_k + 1e3 eps max_j K_jj / M_jj. The gap doubles (3 times at most) on
   // a zero pivot.
   double sturm_margin = 1e-6;
+  // solve(System&): eigenvalues from the Rayleigh quotients x^T K x / x^T M_r x of the modes
+  // with x^T K x summed element by element (docs/fem.md, "Precision").
+  bool rayleigh_quotient = true;
 };
 
 struct Modes {
@@ -77,9 +80,9 @@ class EigenSolver {
 
   Status solve(const SparseMatrix& Kr, const SparseMatrix& Mr, const EigenOptions& options,
                Modes& out);
-  Status solve(const System& system, const EigenOptions& options, Modes& out) {
-    return solve(system.Kr(), system.Mr(), options, out);
-  }
+  // Then, if options.rayleigh_quotient, each eigenvalue is replaced by the Rayleigh quotient of
+  // its mode with the strain energy in natural form (System::strain_energy), re-sorted.
+  Status solve(const System& system, const EigenOptions& options, Modes& out);
   const Cholesky& cholesky() const;
   // Eigenvalues of K_r x = lambda M_r x below `lambda` (Sturm count, the certificate's L D L^T
   // and symbolic analysis); -1 on a zero or non-finite pivot (lambda on an eigenvalue).

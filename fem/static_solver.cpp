@@ -25,18 +25,33 @@ Status StaticSolver::solve(const System& system, const Eigen::Ref<const Eigen::M
   Status s = chol_.solve(fr_, qr_);
   if (!s) return s;
   system.expand(qr_, U);
+  // One step of iterative refinement with the residual of the natural-form product: the solve
+  // then answers the discrete problem rather than its K_r rounded to double (docs/fem.md).
+  ku_.resize(system.num_full(), F.cols());
+  system.stiffness_product(U, ku_);
+  ku_ = F - ku_;
+  rr_.resize(system.num_reduced(), F.cols());
+  dq_.resize(system.num_reduced(), F.cols());
+  system.reduce(ku_, rr_);
+  s = chol_.solve(rr_, dq_);
+  if (!s) return s;
+  qr_ += dq_;
+  system.expand(qr_, U);
   return s;
 }
 
 double StaticSolver::relative_residual(const System& system) {
   double worst = 0;
-  r_.resize(system.num_reduced());
+  uf_.resize(system.num_full(), qr_.cols());
+  ku_.resize(system.num_full(), qr_.cols());
+  rr_.resize(system.num_reduced(), qr_.cols());
+  system.expand(qr_, uf_);
+  system.stiffness_product(uf_, ku_);
+  system.reduce(ku_, rr_);
   for (Eigen::Index c = 0; c < qr_.cols(); ++c) {
     const double f = fr_.col(c).norm();
     if (!(f > 0.0)) continue;
-    r_.noalias() = system.Kr() * qr_.col(c);
-    r_ -= fr_.col(c);
-    worst = std::max(worst, r_.norm() / f);
+    worst = std::max(worst, (rr_.col(c) - fr_.col(c)).norm() / f);
   }
   return worst;
 }

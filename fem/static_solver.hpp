@@ -24,7 +24,8 @@ class StaticSolver {
                  Eigen::Ref<Eigen::MatrixXd> U);
 
   // max over the load cases of the last solve() of ||K_r q - f_r|| / ||f_r|| (reduced; 0 for a
-  // zero load), compared with kStaticResidualBound by the caller.
+  // zero load), K_r q by System::stiffness_product; compared with kStaticResidualBound by the
+  // caller.
   double relative_residual(const System& system);
 
   const Cholesky& cholesky() const { return chol_; }
@@ -32,8 +33,7 @@ class StaticSolver {
 
  private:
   Cholesky chol_;
-  Eigen::MatrixXd fr_, qr_;
-  Eigen::VectorXd r_;
+  Eigen::MatrixXd fr_, qr_, uf_, ku_, rr_, dq_;
 };
 
 }  // namespace stiffmap::fem

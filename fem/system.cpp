@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <numeric>
 
+#include "fem/element.hpp"
 #include "fem/status.hpp"
 
 namespace stiffmap::fem {
@@ -44,6 +45,8 @@ System::System(const Model& model) : assembler_(model), dofs_(model) {
     }
   std::sort(terms_.begin(), terms_.end(),
             [](const Term& x, const Term& y) { return x.dst < y.dst; });
+  natural_.resize(model.beams().size());
+  springs_.resize(3 * model.ground_springs().size());
   update(model);
 }
 
@@ -66,6 +69,61 @@ void System::update(const Model& model) {
     kr[t.dst] += w * k[t.src];
     mr[t.dst] += w * m[t.src];
   }
+  for (std::size_t e = 0; e < natural_.size(); ++e) {
+    const Beam& b = model.beams()[e];
+    const Node& p = model.nodes()[b.n1];
+    const Node& q = model.nodes()[b.n2];
+    const Section& sec = model.sections()[b.section];
+    const double dx = q.x - p.x, dy = q.y - p.y, L = std::hypot(dx, dy);
+    const double phi = shear_parameter(sec, L, b.theory);
+    const double ei = sec.E * sec.I / ((1.0 + phi) * L);
+    natural_[e] = {kDofsPerNode * b.n1, kDofsPerNode * b.n2, dx / L,          dy / L, 1.0 / L,
+                   sec.E * sec.A / L,   (4.0 + phi) * ei,    (2.0 - phi) * ei};
+  }
+  for (std::size_t i = 0; i < model.ground_springs().size(); ++i) {
+    const GroundSpring& g = model.ground_springs()[i];
+    springs_[3 * i] = {kDofsPerNode * g.node, g.kx};
+    springs_[3 * i + 1] = {kDofsPerNode * g.node + 1, g.ky};
+    springs_[3 * i + 2] = {kDofsPerNode * g.node + 2, g.kr};
+  }
+}
+
+void System::stiffness_product(const Eigen::Ref<const Eigen::MatrixXd>& U,
+                               Eigen::Ref<Eigen::MatrixXd> F) const {
+  F.setZero();
+  for (Eigen::Index col = 0; col < U.cols(); ++col) {
+    const double* u = U.col(col).data();
+    double* f = F.col(col).data();
+    for (const Natural& e : natural_) {
+      const double du = u[e.d2] - u[e.d1], dv = u[e.d2 + 1] - u[e.d1 + 1];
+      const double n = e.ea * (e.c * du + e.s * dv);
+      const double psi = (e.c * dv - e.s * du) * e.inv_L;
+      const double a = u[e.d1 + 2] - psi, b = u[e.d2 + 2] - psi;
+      const double m1 = e.kaa * a + e.kab * b, m2 = e.kab * a + e.kaa * b;
+      const double v = (m1 + m2) * e.inv_L;
+      const double fx = -e.c * n - e.s * v, fy = -e.s * n + e.c * v;
+      f[e.d1] += fx;
+      f[e.d1 + 1] += fy;
+      f[e.d1 + 2] += m1;
+      f[e.d2] -= fx;
+      f[e.d2 + 1] -= fy;
+      f[e.d2 + 2] += m2;
+    }
+    for (const Spring& s : springs_) f[s.dof] += s.k * u[s.dof];
+  }
+}
+
+double System::strain_energy(const Eigen::Ref<const Eigen::VectorXd>& u) const {
+  double w = 0;
+  for (const Natural& e : natural_) {
+    const double du = u[e.d2] - u[e.d1], dv = u[e.d2 + 1] - u[e.d1 + 1];
+    const double d = e.c * du + e.s * dv;
+    const double psi = (e.c * dv - e.s * du) * e.inv_L;
+    const double a = u[e.d1 + 2] - psi, b = u[e.d2 + 2] - psi;
+    w += e.ea * d * d + a * (e.kaa * a + e.kab * b) + b * (e.kab * a + e.kaa * b);
+  }
+  for (const Spring& s : springs_) w += s.k * u[s.dof] * u[s.dof];
+  return w;
 }
 
 void System::reduce(const Eigen::Ref<const Eigen::MatrixXd>& f,

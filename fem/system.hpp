@@ -32,6 +32,15 @@ class System {
   void reduce(const Eigen::Ref<const Eigen::MatrixXd>& f, Eigen::Ref<Eigen::MatrixXd> fr) const;
   // u = T q: displacements or mode shapes at every node.
   void expand(const Eigen::Ref<const Eigen::MatrixXd>& q, Eigen::Ref<Eigen::MatrixXd> u) const;
+  // F = K U for full-DOF columns, element by element from the element deformations (elongation,
+  // end rotations relative to the chord) plus the ground springs: K U in exact arithmetic, but
+  // its rounding is relative to the deformations instead of |K| |U|, so the nearly rigid motion
+  // of a stiff member on a fine mesh keeps its accuracy (docs/fem.md, "Precision").
+  void stiffness_product(const Eigen::Ref<const Eigen::MatrixXd>& U,
+                         Eigen::Ref<Eigen::MatrixXd> F) const;
+  // u^T K u as a sum of element strain energies and spring energies (non-negative terms).
+  double strain_energy(const Eigen::Ref<const Eigen::VectorXd>& u) const;
+
   // The largest components of a reduced vector, e.g. "node 4 u_y (+1.00), node 5 u_y (+0.50)".
   std::string describe(const Eigen::VectorXd& q) const;
 
@@ -45,7 +54,19 @@ class System {
     int ta;   // value index in Tt_ of T_ia
     int tb;   // value index in Tt_ of T_jb
   };
+  // Element in natural form: axial ea, end moments [kaa kab; kab kaa] on the end rotations
+  // relative to the chord; c, s the direction, d1, d2 the first full DOF of each node.
+  struct Natural {
+    int d1, d2;
+    double c, s, inv_L, ea, kaa, kab;
+  };
+  struct Spring {
+    int dof;
+    double k;
+  };
   SparseMatrix K_, M_, T_, Tt_, Kr_, Mr_;
+  std::vector<Natural> natural_;
+  std::vector<Spring> springs_;
   std::vector<int> t_from_tt_;  // value index in T_ of each value of Tt_
   std::vector<Term> terms_;
 };

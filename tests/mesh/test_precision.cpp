@@ -16,7 +16,8 @@ using test::compliance_error;
 TEST(PrecisionMeasure, Table) {
   if (!std::getenv("STIFFMAP_MEASURE")) GTEST_SKIP();
   const bool dense = std::getenv("STIFFMAP_DENSE") != nullptr;
-  for (const mechanism::Pose pose : {mechanism::Pose{-0.1594, 0.5433, 0}, mechanism::Pose{0, 0.55, 0}}) {
+  for (const mechanism::Pose pose :
+       {mechanism::Pose{-0.1594, 0.5433, 0}, mechanism::Pose{0, 0.55, 0}}) {
     for (int n : {1, 2, 4, 8, 16, 32, 64}) {
       Options o;
       o.elements_per_link = n;
@@ -46,8 +47,9 @@ TEST(PrecisionMeasure, Table) {
         const Eigen::MatrixXd Cld = ld.displacements(F).block(dB, 0, N, N).cast<double>();
         const Eigen::MatrixXd Ccv = cv.displacements(F).block(dB, 0, N, N).cast<double>();
         const Eigen::MatrixXd Cfe = r.compliance.topLeftCorner(N, N);
-        const Eigen::MatrixXd Cl = v == Variant::Passive ? Eigen::MatrixXd(data.lumped.passive.compliance)
-                                                         : Eigen::MatrixXd(data.lumped.no_passive.compliance);
+        const Eigen::MatrixXd Cl = v == Variant::Passive
+                                       ? Eigen::MatrixXd(data.lumped.passive.compliance)
+                                       : Eigen::MatrixXd(data.lumped.no_passive.compliance);
         const Eigen::VectorXd x0 = m.modes().shapes.col(0);
         const long double lam = ld.eigenvalue(x0);
         const long double lcv = cv.eigenvalue(x0);
@@ -58,22 +60,27 @@ TEST(PrecisionMeasure, Table) {
           return double(std::abs(std::sqrt(l) / std::sqrt(lam) - 1));
         };
         const auto crel = [&](const test::LongDouble& z) {
-          return compliance_error(Eigen::MatrixXd(z.displacements(F).block(dB, 0, N, N).cast<double>()), Cld);
+          return compliance_error(
+              Eigen::MatrixXd(z.displacements(F).block(dB, 0, N, N).cast<double>()), Cld);
         };
-        std::printf("   f1/C: Kr rounded %.2e %.2e | K double, ld reduction %.2e %.2e | K ld rounded, ld reduction %.2e %.2e\n",
-                    frel(rd), crel(rd), frel(fk), crel(fk), frel(rk), crel(rk));
+        std::printf(
+            "   f1/C: Kr rounded %.2e %.2e | K double, ld reduction %.2e %.2e | K ld rounded, ld "
+            "reduction %.2e %.2e\n",
+            frel(rd), crel(rd), frel(fk), crel(fk), frel(rk), crel(rk));
         double fdense = NAN;
         if (dense) {
           fem::Modes dm;
           (void)fem::solve_dense_eigen(m.system().Kr(), m.system().Mr(), 1, dm);
           fdense = std::sqrt(dm.eigenvalues(0)) / (2 * 3.14159265358979323846);
         }
-        std::printf("%7.1f %6.1f %-10s n=%2d dofs=%4d | f1 fe %.2e cv %.2e dense %.2e | C fe-ld %.2e cv-ld %.2e | id fe %.2e ld %.2e\n",
-                    pose.x * 1e3, pose.y * 1e3, v == Variant::Passive ? "passive" : "no_passive", n,
-                    r.dofs, double(std::abs(r.frequencies_hz[0] - fref) / fref),
-                    double(std::abs(fcv - fref) / fref), double(std::abs(fdense - fref) / fref),
-                    compliance_error(Cfe, Cld), compliance_error(Ccv, Cld),
-                    compliance_error(Cfe, Cl), compliance_error(Cld, Cl));
+        std::printf(
+            "%7.1f %6.1f %-10s n=%2d dofs=%4d | f1 fe %.2e cv %.2e dense %.2e | C fe-ld %.2e cv-ld "
+            "%.2e | id fe %.2e ld %.2e\n",
+            pose.x * 1e3, pose.y * 1e3, v == Variant::Passive ? "passive" : "no_passive", n, r.dofs,
+            double(std::abs(r.frequencies_hz[0] - fref) / fref),
+            double(std::abs(fcv - fref) / fref), double(std::abs(fdense - fref) / fref),
+            compliance_error(Cfe, Cld), compliance_error(Ccv, Cld), compliance_error(Cfe, Cl),
+            compliance_error(Cld, Cl));
       }
     }
   }
