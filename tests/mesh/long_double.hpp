@@ -4,6 +4,7 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "fem/element.hpp"
@@ -26,6 +27,15 @@ struct LongDouble {
   using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
 
   Sparse K, M, T, Kr, Mr;
+  // Natural form of every element (System::stiffness_product in long double): with it,
+  // displacements() takes one refinement step and eigenvalue() a Rayleigh quotient, so the
+  // reference is free of the rounding of its own assembled K (~1e-11 at 64 el/link otherwise).
+  struct Natural {
+    int d1, d2;
+    Scalar c, s, inv_L, ea, kaa, kab;
+  };
+  std::vector<Natural> natural;
+  std::vector<std::pair<int, Scalar>> springs;
 
   static void element(const fem::Section& s, fem::MassKind kind, Scalar x1, Scalar y1, Scalar x2,
                       Scalar y2, Matrix6& k, Matrix6& m) {
@@ -69,11 +79,13 @@ struct LongDouble {
     m = (R.transpose() * m * R).eval();
   }
 
-  LongDouble(const fem::Model& f, const fem::System& sys) {
+  LongDouble(const fem::Model& f, const fem::System& sys, bool natural_form = true) {
     const int n = f.num_dofs();
     std::vector<Eigen::Triplet<Scalar>> tk, tm;
     Matrix6 k, m;
     for (const fem::Beam& b : f.beams()) {
+      if (b.theory != fem::BeamTheory::EulerBernoulli || f.sections()[b.section].rotary_inertia)
+        throw std::invalid_argument("LongDouble: Euler-Bernoulli without rotary inertia only");
       const fem::Node& p = f.nodes()[b.n1];
       const fem::Node& q = f.nodes()[b.n2];
       element(f.sections()[b.section], f.mass_kind, p.x, p.y, q.x, q.y, k, m);
@@ -88,6 +100,23 @@ struct LongDouble {
       tm.emplace_back(3 * pm.node, 3 * pm.node, pm.m);
       tm.emplace_back(3 * pm.node + 1, 3 * pm.node + 1, pm.m);
       tm.emplace_back(3 * pm.node + 2, 3 * pm.node + 2, pm.J);
+    }
+    for (const fem::Beam& b : f.beams()) {
+      if (!natural_form) break;
+      const fem::Node& p = f.nodes()[b.n1];
+      const fem::Node& q = f.nodes()[b.n2];
+      const fem::Section& s = f.sections()[b.section];
+      const Scalar dx = Scalar(q.x) - p.x, dy = Scalar(q.y) - p.y;
+      const Scalar L = std::sqrt(dx * dx + dy * dy);
+      const Scalar ei = Scalar(s.E) * s.I / L;
+      natural.push_back(
+          {3 * b.n1, 3 * b.n2, dx / L, dy / L, 1 / L, Scalar(s.E) * s.A / L, 4 * ei, 2 * ei});
+    }
+    for (const fem::GroundSpring& s : f.ground_springs()) {
+      if (!natural_form) break;
+      springs.emplace_back(3 * s.node, s.kx);
+      springs.emplace_back(3 * s.node + 1, s.ky);
+      springs.emplace_back(3 * s.node + 2, s.kr);
     }
     for (const fem::GroundSpring& s : f.ground_springs()) {
       tk.emplace_back(3 * s.node, 3 * s.node, s.kx);
@@ -112,11 +141,43 @@ struct LongDouble {
     Mr = sys.Mr().cast<Scalar>();
   }
 
-  // Full-DOF displacements T K_r^{-1} T^T F.
+  // K u (natural form) and u^T K u.
+  Vector product(const Vector& u, Scalar* energy = nullptr) const {
+    Vector f = Vector::Zero(u.size());
+    Scalar w = 0;
+    for (const Natural& e : natural) {
+      const Scalar du = u[e.d2] - u[e.d1], dv = u[e.d2 + 1] - u[e.d1 + 1];
+      const Scalar d = e.c * du + e.s * dv, n = e.ea * d;
+      const Scalar psi = (e.c * dv - e.s * du) * e.inv_L;
+      const Scalar a = u[e.d1 + 2] - psi, b = u[e.d2 + 2] - psi;
+      const Scalar m1 = e.kaa * a + e.kab * b, m2 = e.kab * a + e.kaa * b, v = (m1 + m2) * e.inv_L;
+      const Scalar fx = -e.c * n - e.s * v, fy = -e.s * n + e.c * v;
+      f[e.d1] += fx;
+      f[e.d1 + 1] += fy;
+      f[e.d1 + 2] += m1;
+      f[e.d2] -= fx;
+      f[e.d2 + 1] -= fy;
+      f[e.d2 + 2] += m2;
+      w += n * d + a * m1 + b * m2;
+    }
+    for (const auto& [dof, k] : springs) {
+      f[dof] += k * u[dof];
+      w += k * u[dof] * u[dof];
+    }
+    if (energy) *energy = w;
+    return f;
+  }
+
+  // Full-DOF displacements T K_r^{-1} T^T F (refined once in natural form when available).
   Matrix displacements(const Eigen::MatrixXd& F) const {
     Eigen::SimplicialLLT<Sparse> llt(Kr);
-    const Matrix fr = T.transpose() * F.cast<Scalar>();
-    const Matrix q = llt.solve(fr);
+    const Matrix f = F.cast<Scalar>();
+    Matrix q = llt.solve(Matrix(T.transpose() * f));
+    if (natural.empty()) return T * q;
+    const Matrix u = T * q;
+    Matrix r(u.rows(), u.cols());
+    for (Eigen::Index c = 0; c < u.cols(); ++c) r.col(c) = f.col(c) - product(u.col(c));
+    q += llt.solve(Matrix(T.transpose() * r));
     return T * q;
   }
 
@@ -132,7 +193,10 @@ struct LongDouble {
       x /= std::sqrt(x.dot(Mr * x));
       lambda = x.dot(Kr * x);
     }
-    return lambda;
+    if (natural.empty()) return lambda;
+    Scalar w = 0;
+    (void)product(Vector(T * x), &w);
+    return w / x.dot(Mr * x);
   }
 };
 

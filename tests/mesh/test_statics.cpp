@@ -31,8 +31,8 @@ TEST_P(Identity, FeComplianceAtBEqualsLumpedInverseStiffness) {
     const double ep = compliance_error(rp.compliance, data.lumped.passive.compliance);
     const double en =
         compliance_error(rn.compliance.topLeftCorner<2, 2>(), data.lumped.no_passive.compliance);
-    EXPECT_LE(ep, 1e-9) << pose.x << " " << pose.y;
-    EXPECT_LE(en, 1e-9) << pose.x << " " << pose.y;
+    EXPECT_LE(ep, 1e-12) << pose.x << " " << pose.y;
+    EXPECT_LE(en, 1e-12) << pose.x << " " << pose.y;
     worst_passive = std::max(worst_passive, ep);
     worst_no = std::max(worst_no, en);
     // Without the chain nothing moves r_z, and the deflection is the compliance times the load.
@@ -43,7 +43,7 @@ TEST_P(Identity, FeComplianceAtBEqualsLumpedInverseStiffness) {
               GetParam(), poses.size(), worst_passive, worst_no);
 }
 
-INSTANTIATE_TEST_SUITE_P(ElementsPerLink, Identity, ::testing::Values(1, 2, 8));
+INSTANTIATE_TEST_SUITE_P(ElementsPerLink, Identity, ::testing::Values(1, 2, 8, 64));
 
 TEST(Statics, ElementLengthControlsTheCountAndKeepsTheIdentity) {
   const mechanism::Params p = mechanism::table1();
@@ -86,9 +86,9 @@ TEST(Statics, ActuatorSpringInSeriesWithTheLinkBending) {
         const double en =
             compliance_error(data.result(Variant::NoPassive).compliance.topLeftCorner<2, 2>(),
                              data.lumped.no_passive.compliance);
-        // Round-off grows with the stiffness ratio: 150 N m/rad makes K_r ~60x worse conditioned
-        // than locked actuators (measured: 1.1e-10 at 1 el/link, 4.2e-9 at 8).
-        const double tol = k < 1000 ? 1e-8 : 1e-9;
+        // 150 N m/rad makes K_r ~60x worse conditioned than locked actuators: 4.2e-9 at 8 el/link
+        // before the natural-form refinement of the static solve (docs/fem.md), 1.1e-14 after.
+        const double tol = 1e-12;
         EXPECT_LE(ep, tol) << k << " " << n << " " << pose.x << " " << pose.y;
         EXPECT_LE(en, tol) << k << " " << n << " " << pose.x << " " << pose.y;
         worst = std::max({worst, ep, en});
