@@ -48,6 +48,7 @@ void BM_Variant(benchmark::State& state) {
   const bool reuse = state.range(1) != 0;
   mesh::Options options;
   options.certify = state.range(2) != 0;
+  options.refine = state.range(3) != 0;
   const mesh::Model model(mechanism::table1(), options);
   const auto poses = row_poses(model.mech);
   std::vector<mechanism::Data> prepared(poses.size());
@@ -73,8 +74,8 @@ void BM_Variant(benchmark::State& state) {
   state.SetLabel(labels[variant == mesh::Variant::Passive ? 0 : 1][reuse ? 1 : 0]);
 }
 BENCHMARK(BM_Variant)
-    ->ArgsProduct({{0, 1}, {0, 1}, {1, 0}})
-    ->ArgNames({"variant", "reuse", "certify"})
+    ->ArgsProduct({{0, 1}, {0, 1}, {1, 0}, {1, 0}})
+    ->ArgNames({"variant", "reuse", "certify", "refine"})
     ->Unit(benchmark::kMicrosecond);
 
 // The whole pose as the map calls it (compare::Evaluator, warm): the inverse kinematics once, the

@@ -25,6 +25,7 @@ Status StaticSolver::solve(const System& system, const Eigen::Ref<const Eigen::M
   Status s = chol_.solve(fr_, qr_);
   if (!s) return s;
   system.expand(qr_, U);
+  if (!refine_) return s;
   // One step of iterative refinement with the residual of the natural-form product: the solve
   // then answers the discrete problem rather than its K_r rounded to double (docs/fem.md).
   ku_.resize(system.num_full(), F.cols());

@@ -28,12 +28,17 @@ class StaticSolver {
   // caller.
   double relative_residual(const System& system);
 
+  // One step of iterative refinement after each solve, with the residual of
+  // System::stiffness_product (on by default; docs/fem.md, "Precision").
+  void set_refinement(bool on) { refine_ = on; }
+
   const Cholesky& cholesky() const { return chol_; }
   const Eigen::MatrixXd& reduced_solution() const { return qr_; }
 
  private:
   Cholesky chol_;
   Eigen::MatrixXd fr_, qr_, uf_, ku_, rr_, dq_;
+  bool refine_ = true;
 };
 
 }  // namespace stiffmap::fem

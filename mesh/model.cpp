@@ -363,6 +363,7 @@ struct Stages {
     res.status = m.statics_.factorize(sys);
     res.seconds.factor = seconds_since(t);
     if (!res.status.ok()) return res.status;
+    m.statics_.set_refinement(model.options.refine);
     res.status = m.statics_.solve(sys, m.F_, m.U_);
     if (!res.status.ok()) return res.status;
     const double static_residual = model.options.certify ? m.statics_.relative_residual(sys) : 0.0;
@@ -387,6 +388,7 @@ struct Stages {
     eo.shift = 0.0;  // K_r has just factorized: positive definite, and its factor is reused
     eo.stiffness_factor = &m.statics_.cholesky();
     eo.certify = model.options.certify;
+    eo.rayleigh_quotient = model.options.refine;
     eo.start = (res.reused && m.warm_.rows() == res.dofs && m.warm_.cols() == eo.num_modes)
                    ? &m.warm_
                    : nullptr;

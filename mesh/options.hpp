@@ -23,6 +23,9 @@ struct Options {
   // The Sturm count and residual checks of every solve (Result::certificate); off only to
   // measure their cost.
   bool certify = true;
+  // The natural-form refinement of the static solve and the Rayleigh-quotient eigenvalues
+  // (docs/fem.md, "Precision"); off only to measure their cost and effect.
+  bool refine = true;
 };
 
 }  // namespace stiffmap::mesh

@@ -78,6 +78,26 @@ TEST(Precision, SixtyFourElementsALinkEqualTheLongDoubleSolution) {
   }
 }
 
+// Without the refinement (Options::refine = false) the same comparison shows the round-off of
+// the double K_r that issue 11 measured: the reference sees it, the remedy removes it.
+TEST(Precision, WithoutTheRefinementTheRoundOffOfKrShows) {
+  Options o;
+  o.elements_per_link = 64;
+  o.refine = false;
+  const Model model(mechanism::table1(), o);
+  test::Case data;
+  ASSERT_EQ(test::evaluate(model, data, kPoses[0]), mechanism::Reason::Reachable);
+  const Result& r = data.result(Variant::Passive);
+  ASSERT_TRUE(r.status.ok()) << r.status.message;
+  const Solved exact = reference(data.mesh(Variant::Passive), Variant::Passive, true);
+  const double e1 = rel(r.frequencies_hz[0], exact.f1);
+  const double ec = compliance_error(r.compliance, exact.compliance);
+  EXPECT_GT(e1, 1e-8);
+  EXPECT_GT(ec, 1e-8);
+  EXPECT_GT(compliance_error(r.compliance, data.lumped.passive.compliance), 1e-8);
+  std::printf("[precision] unrefined, 64 el/link, chain: f1 %.1e, compliance %.1e\n", e1, ec);
+}
+
 // MODEL.md's identity C_FE = K_x^-1 (rigid cursor and platform, EB) at every mesh of issue 11;
 // before the refinement it was 9.8e-8 at 64 el/link and 9.0e-9 at 32 (chain, first pose).
 TEST(Precision, ComplianceIdentityFromOneToSixtyFourElementsALink) {
