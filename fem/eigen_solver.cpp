@@ -206,7 +206,9 @@ struct EigenSolver::Impl {
   Eigen::MatrixXd deflate;
   Modes extra;
   Eigen::MatrixXd kx_all, mx_all;
-  bool sparse = false;  // the last solve_uncertified used the shift-invert factor below
+  bool mx_current = false;  // mx_all = M_r * the shapes returned (set by certify)
+  Eigen::MatrixXd rq_full;  // modes at every full DOF (Rayleigh quotients)
+  bool sparse = false;      // the last solve_uncertified used the shift-invert factor below
   double sigma = 0;
   int ncv = 0;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tridiag;
@@ -380,6 +382,7 @@ Status EigenSolver::solve(const SparseMatrix& Kr, const SparseMatrix& Mr,
                           const EigenOptions& options, Modes& out) {
   out.certificate = Certificate{};
   impl_->sparse = false;
+  impl_->mx_current = false;
   const Status st = solve_uncertified(Kr, Mr, options, out);
   if (!st.ok() || !options.certify) return st;
   return certify(Kr, Mr, options, impl_->sparse ? &impl_->op.active() : nullptr, impl_->sigma,
@@ -391,13 +394,12 @@ Status EigenSolver::solve(const System& system, const EigenOptions& options, Mod
   if (!st.ok() || !options.rayleigh_quotient) return st;
   Impl& d = *impl_;
   const int k = static_cast<int>(out.eigenvalues.size());
-  d.work_a.resize(system.num_full());
-  d.work_b.resize(system.num_reduced());
+  if (!d.mx_current || d.mx_all.cols() != k) d.mx_all.noalias() = system.Mr() * out.shapes;
+  d.rq_full.resize(system.num_full(), k);
+  system.expand(out.shapes, d.rq_full);
   for (int j = 0; j < k; ++j) {
-    system.expand(out.shapes.col(j), d.work_a);
-    d.work_b.noalias() = system.Mr() * out.shapes.col(j);
-    const double m = out.shapes.col(j).dot(d.work_b);
-    if (m > 0.0) out.eigenvalues[j] = system.strain_energy(d.work_a) / m;
+    const double m = out.shapes.col(j).dot(d.mx_all.col(j));
+    if (m > 0.0) out.eigenvalues[j] = system.strain_energy(d.rq_full.col(j)) / m;
   }
   for (int j = 1; j < k; ++j)
     for (int i = j; i > 0 && out.eigenvalues[i] < out.eigenvalues[i - 1]; --i) {
@@ -514,6 +516,7 @@ Status EigenSolver::certify(const SparseMatrix& Kr, const SparseMatrix& Mr,
     c.mode_residual = 0;
     d.kx_all.noalias() = Kr * out.shapes;
     d.mx_all.noalias() = Mr * out.shapes;
+    d.mx_current = true;
     for (int j = 0; j < k; ++j) {
       const double kx = d.kx_all.col(j).norm(), mx = d.mx_all.col(j).norm();
       const double r = (d.kx_all.col(j) - out.eigenvalues[j] * d.mx_all.col(j)).norm();
@@ -536,6 +539,7 @@ Status EigenSolver::certify(const SparseMatrix& Kr, const SparseMatrix& Mr,
     // A residual above its bound or a zero pivot is round-off in K and M: a new solve of the
     // same matrices does not change it.
     if (c.status != Certification::CountMismatch || attempt >= options.retries || !chol) break;
+    d.mx_current = false;
     // Redo cold with a larger basis and a new start vector; when modes are missing below s,
     // in the complement of those found (y = L^{-1} P M x spans the same as the operator's
     // eigenvectors), then keep the lowest k of both sets.
