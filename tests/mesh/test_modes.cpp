@@ -293,9 +293,10 @@ TEST(Modes, NoZeroOrNegativeEigenvalueInTheDefaultWorkspace) {
   EXPECT_GT(poses, 100);
 }
 
-// At 1000 elements a link the round-off of K_r (EA/h ~ 1e12 N/m beside the rotations) shows:
-// the no-chain deflection is off by 2.4e-5 relative, which the static residual (1.4e-5 at
-// (0, 550) mm) reports, above its bound: the result is kept and marked not certified.
+// At 1000 elements a link the static residual of the solution rounded to double (eps |K| |q|,
+// EA/h ~ 1e12 N/m beside the rotations) is 4.8e-6 at (0, 550) mm, above its bound: the result is
+// kept and marked not certified. (Since the natural-form refinement the no-chain deflection is
+// off by 6e-10 only, 2.4e-5 before; the residual bound is conservative there, docs/fem.md.)
 TEST(Certificate, RoundOffOfAFineMeshIsReportedNotCertified) {
   Options o;
   o.elements_per_link = 1000;

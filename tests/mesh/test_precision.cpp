@@ -124,7 +124,8 @@ TEST(Precision, ComplianceIdentityFromOneToSixtyFourElementsALink) {
 }
 
 // The table of docs/fem.md, "Precision" (STIFFMAP_MEASURE=1 build/tests/test_mesh
-// --gtest_filter=Precision.Table): errors against the long-double solution in natural form.
+// --gtest_filter=Precision.Table; STIFFMAP_UNREFINED=1 for Options::refine = false): errors
+// against the long-double solution in natural form.
 TEST(Precision, Table) {
   if (!std::getenv("STIFFMAP_MEASURE")) GTEST_SKIP() << "set STIFFMAP_MEASURE=1";
   const bool dense = std::getenv("STIFFMAP_DENSE") != nullptr;
@@ -132,6 +133,7 @@ TEST(Precision, Table) {
     for (int n : {1, 2, 4, 8, 16, 32, 64}) {
       Options o;
       o.elements_per_link = n;
+      o.refine = std::getenv("STIFFMAP_UNREFINED") == nullptr;
       const Model model(mechanism::table1(), o);
       test::Case data;
       ASSERT_EQ(test::evaluate(model, data, pose), mechanism::Reason::Reachable);
