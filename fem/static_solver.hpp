@@ -24,16 +24,21 @@ class StaticSolver {
                  Eigen::Ref<Eigen::MatrixXd> U);
 
   // max over the load cases of the last solve() of ||K_r q - f_r|| / ||f_r|| (reduced; 0 for a
-  // zero load), compared with kStaticResidualBound by the caller.
+  // zero load), K_r q by System::stiffness_product; compared with kStaticResidualBound by the
+  // caller.
   double relative_residual(const System& system);
+
+  // One step of iterative refinement after each solve, with the residual of
+  // System::stiffness_product (on by default; docs/fem.md, "Precision").
+  void set_refinement(bool on) { refine_ = on; }
 
   const Cholesky& cholesky() const { return chol_; }
   const Eigen::MatrixXd& reduced_solution() const { return qr_; }
 
  private:
   Cholesky chol_;
-  Eigen::MatrixXd fr_, qr_;
-  Eigen::VectorXd r_;
+  Eigen::MatrixXd fr_, qr_, uf_, ku_, rr_, dq_;
+  bool refine_ = true;
 };
 
 }  // namespace stiffmap::fem
