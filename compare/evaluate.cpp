@@ -36,6 +36,7 @@ void copy_lumped(const R& res, VariantResult& out) {
 
 void copy_fe(const mesh::Result& res, const Pairing& pairing, VariantResult& out) {
   out.certificate = res.certificate;
+  out.modes_below = res.modes_below;
   out.certified = res.status.ok() && res.certificate.certified();
   if (!res.status.ok()) {
     out.computed = false;
@@ -86,6 +87,15 @@ struct Evaluator::Impl {
 };
 
 namespace {
+
+// fe.modes = "auto": the bound of this pose and variant from its lumped frequencies; 0 for a fixed
+// count.
+double modes_below_hz(const Settings& s, const lumped::Data& lumped, Variant v) {
+  if (!s.fe_modes_auto) return 0;
+  const double f = v == Variant::Passive ? lumped.passive.frequencies_hz.maxCoeff()
+                                         : lumped.no_passive.frequencies_hz.maxCoeff();
+  return std::isfinite(f) ? kAutoModesFactor * f : 0;
+}
 
 void name_modes(VariantResult& r) {
   r.mode_part.clear();
@@ -169,14 +179,15 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
       const lumped::Data& cons = same_reading ? m.lumped_data : m.consistent_data;
       if (!same_reading) lumped::evaluate(m.consistent, m.consistent_data, md, mv);
       if (!warm) m.fe_data.mesh(mv).clear_warm_start();
-      const fem::Status st = mesh::evaluate(m.fe, m.fe_data, md, mv);
+      const double below_hz = modes_below_hz(m.settings, m.lumped_data, mv);
+      const fem::Status st = mesh::evaluate(m.fe, m.fe_data, md, mv, below_hz);
       if (st.ok()) pair(m.lumped_data, cons, mv, m.fe_data.result(mv).platform_modes, m.pairing);
       copy_fe(m.fe_data.result(mv), m.pairing, out.r[1][v]);
       name_modes(out.r[1][v]);
       if (st.ok() && m.has_half) {
         const auto t = Clock::now();
         if (!warm) m.fe_half_data.mesh(mv).clear_warm_start();
-        (void)mesh::evaluate(m.fe_half, m.fe_half_data, md, mv);  // its status is in the result
+        (void)mesh::evaluate(m.fe_half, m.fe_half_data, md, mv, below_hz);  // status in the result
         estimate_error(m.fe_data.result(mv), m.fe_half_data.result(mv),
                        frequency_order(m.settings.fe), m.settings.mech.link[5].length, out.r[1][v]);
         out.r[1][v].disc_seconds = seconds_since(t);

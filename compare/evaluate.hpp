@@ -73,6 +73,10 @@ struct VariantResult {
   // map.csv: read back, only `certified` is known).
   bool certified = false;
   fem::Certificate certificate;
+  // FE with fe.modes = "auto": the Sturm count of the modes below kAutoModesFactor times the
+  // variant's highest lumped frequency (more than frequencies_hz.size() when fe.modes_max capped
+  // it, fewer when the floor of 3 raised it); -1 for a fixed fe.modes.
+  int modes_below = -1;
   int dofs = 0;
   int elements = 0;
   double k7 = 0;  // lumped passive only, N m/rad

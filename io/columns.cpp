@@ -145,6 +145,12 @@ void result_columns(std::vector<Col>& c, ModelKind m, Variant v, int fe_modes) {
   c.push_back(value(
       p + "certified", "1", [=](const PoseRecord& r) { return ok(r, C(r).certified ? 1 : 0); },
       [=](PoseRecord& r, double x) { R(r).certified = x == 1; }));
+  c.push_back(value(
+      p + "modes_below", "1",
+      [=](const PoseRecord& r) { return ok(r, C(r).modes_below >= 0 ? C(r).modes_below : kNaN); },
+      [=](PoseRecord& r, double x) {
+        R(r).modes_below = std::isnan(x) ? -1 : whole(x, p + "modes_below");
+      }));
 }
 
 // Which part of the mechanism each FE mode moves (compare/parts.hpp), and the lowest mode's

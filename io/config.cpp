@@ -32,6 +32,7 @@ enum class Check {
   Fraction,     // in (0, 1)
   Poisson,      // in (-1, 0.5)
   Count,        // integer >= 1
+  CountOrAuto,  // integer >= 1, or the string "auto"
   Choice,       // one of `choices`
 };
 
@@ -173,8 +174,18 @@ std::vector<KeyDef> make_registry() {
          [](Settings& s, const std::string& v) {
            s.fe.platform = v == "beam" ? mesh::MemberModel::Beam : mesh::MemberModel::Rigid;
          });
-  count("fe.modes", 6, "number of FE modes computed", kMaxCount,
-        [](Settings& s, std::int64_t v) { s.fe.modes = static_cast<int>(v); });
+  r.push_back({"fe.modes", Value{std::string("auto")},
+               "FE modes computed: \"auto\" = every mode below 1.3 x the variant's highest lumped "
+               "frequency at each pose (at least 3, at most fe.modes_max), or a fixed number",
+               Check::CountOrAuto, [](Settings& s, const Value& v) {
+                 s.fe_modes_auto = std::holds_alternative<std::string>(v);
+                 if (!s.fe_modes_auto) s.fe.modes = static_cast<int>(std::get<std::int64_t>(v));
+               }});
+  r.back().max_count = kMaxCount;
+  count("fe.modes_max", 12,
+        "with fe.modes = \"auto\": the most FE modes a pose computes (map.csv's columns per mode; "
+        "fe_*_modes_below says where the count was above)",
+        kMaxCount, [](Settings& s, std::int64_t v) { s.fe.modes_max = static_cast<int>(v); });
   return r;
 }
 
@@ -220,6 +231,8 @@ const char* type_name(const KeyDef& d) {
   switch (d.check) {
     case Check::Count:
       return "an integer >= 1";
+    case Check::CountOrAuto:
+      return "an integer >= 1 or \"auto\"";
     case Check::Choice:
       return "a string";
     default:
@@ -243,6 +256,8 @@ std::string allowed(const KeyDef& d) {
       return "a number strictly between -1 and 0.5";
     case Check::Count:
       return "an integer from 1 to " + std::to_string(d.max_count);
+    case Check::CountOrAuto:
+      return "\"auto\" or an integer from 1 to " + std::to_string(d.max_count);
     case Check::Choice: {
       std::string s = "one of";
       for (const auto& c : d.choices) s += " \"" + c + "\"";
@@ -259,7 +274,11 @@ std::string allowed(const KeyDef& d) {
 
 void check_value(const std::string& source, const KeyDef& d, const Value& v) {
   const std::string given = format_value(v);
-  if (d.check == Check::Count) {
+  if (d.check == Check::CountOrAuto && std::holds_alternative<std::string>(v)) {
+    if (std::get<std::string>(v) != "auto") reject(source, d, given);
+    return;
+  }
+  if (d.check == Check::Count || d.check == Check::CountOrAuto) {
     const std::int64_t n = std::get<std::int64_t>(v);
     if (n < 1 || n > d.max_count) reject(source, d, given);
     return;
@@ -316,7 +335,8 @@ void check_value(const std::string& source, const KeyDef& d, const Value& v) {
 }
 
 Value from_toml(const std::string& source, const KeyDef& d, const toml::node& node) {
-  const bool wants_number = d.check != Check::Count && d.check != Check::Choice;
+  const bool wants_number =
+      d.check != Check::Count && d.check != Check::CountOrAuto && d.check != Check::Choice;
   std::ostringstream shown;
   node.visit([&](const auto& n) {
     if constexpr (toml::is_table<decltype(n)> || toml::is_array<decltype(n)>)
@@ -329,6 +349,9 @@ Value from_toml(const std::string& source, const KeyDef& d, const toml::node& no
     if (auto i = node.as_integer()) return static_cast<double>(i->get());
   } else if (d.check == Check::Count) {
     if (auto i = node.as_integer()) return i->get();
+  } else if (d.check == Check::CountOrAuto) {
+    if (auto i = node.as_integer()) return i->get();
+    if (auto s = node.as_string()) return s->get();
   } else if (auto s = node.as_string()) {
     return s->get();
   }
@@ -342,13 +365,14 @@ Value from_text(const std::string& source, const KeyDef& d, std::string text) {
     return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
   };
   text = trim(text);
-  if (d.check == Check::Choice) {
-    if (text.size() >= 2 && (text.front() == '"' || text.front() == '\'') &&
-        text.back() == text.front())
-      text = text.substr(1, text.size() - 2);
-    return text;
-  }
-  if (d.check == Check::Count) {
+  const auto unquoted = [](std::string t) {
+    if (t.size() >= 2 && (t.front() == '"' || t.front() == '\'') && t.back() == t.front())
+      t = t.substr(1, t.size() - 2);
+    return t;
+  };
+  if (d.check == Check::Choice) return unquoted(text);
+  if (d.check == Check::CountOrAuto && unquoted(text) == "auto") return std::string("auto");
+  if (d.check == Check::Count || d.check == Check::CountOrAuto) {
     std::int64_t i = 0;
     auto res = std::from_chars(text.data(), text.data() + text.size(), i);
     if (res.ec != std::errc() || res.ptr != text.data() + text.size())

@@ -94,7 +94,8 @@ RowsRead read_map_rows(const std::string& dir_name, const MapManifest& mf, bool 
                        const LineSink& sink) {
   const fs::path dir(dir_name);
   const std::size_t nx = mf.grid.x_mm.size(), ny = mf.grid.y_mm.size();
-  const MapTable table(mf.selection, mf.settings.fe.modes, mf.settings.mech.link[5].length);
+  const MapTable table(mf.selection, compare::fe_mode_columns(mf.settings),
+                       mf.settings.mech.link[5].length);
   const TimingTable ttable(mf.selection);
   const std::string mp = (dir / "map.csv").string(), tp = (dir / "timings.csv").string();
   CsvReader m(mp), t(tp);

@@ -105,6 +105,10 @@ void MapStatistics::add(const compare::PoseRecord& p) {
     certificate_[v][1] += r.computed && !r.certified;
     certificate_[v][2] += !r.computed && !r.error.empty();
     if (!r.computed) continue;
+    const int k = static_cast<int>(r.frequencies_hz.size());
+    modes_lo_[v] = modes_hi_[v] == 0 ? k : std::min(modes_lo_[v], k);
+    modes_hi_[v] = std::max(modes_hi_[v], k);
+    modes_capped_[v] += r.modes_below > k;
     const double x[2] = {static_cast<double>(r.dofs), static_cast<double>(r.elements)};
     for (int i = 0; i < 2; ++i)
       lo_[v][i] = std::min(lo_[v][i], x[i]), hi_[v][i] = std::max(hi_[v][i], x[i]);
@@ -150,6 +154,14 @@ nlohmann::json MapStatistics::json() const {
     size[p + "elements"] = {{"min", lo_[v][1]}, {"max", hi_[v][1]}};
   }
   s["fe_size"] = size;
+  nlohmann::json modes = nlohmann::json::object();
+  for (int v = 0; v < 2; ++v) {
+    if (!selection_.has(compare::ModelKind::Fe, static_cast<compare::Variant>(v))) continue;
+    if (modes_hi_[v] == 0) continue;
+    modes[v == 0 ? "fe_passive" : "fe_no_passive"] = {
+        {"min", modes_lo_[v]}, {"max", modes_hi_[v]}, {"capped", modes_capped_[v]}};
+  }
+  s["fe_modes"] = modes;
   return s;
 }
 
@@ -185,7 +197,7 @@ std::optional<nlohmann::json> timing_medians(const std::string& path, const Timi
 
 nlohmann::json map_statistics(const compare::MapResult& map) {
   const std::size_t nx = map.grid.x_mm.size();
-  MapStatistics stats(map.selection, map.settings.fe.modes, map.error_length());
+  MapStatistics stats(map.selection, compare::fe_mode_columns(map.settings), map.error_length());
   const TimingTable ttable(map.selection);
   std::vector<std::vector<double>> timing(ttable.columns().size());
   for (std::size_t iy = 0; iy < map.line_done.size(); ++iy)

@@ -27,14 +27,16 @@ nlohmann::json selection_json(const compare::Selection& selection);
 // The statistics of summary.json, accumulated pose by pose in grid order, so that a map that
 // streams its rows keeps only these accumulators: counts, errors (of every error column of
 // map.csv, over the poses where it exists: exact count, mean, RMS, largest |value| and where),
-// fe_discretisation (the same of the FE's estimated error columns) and fe_size.
+// fe_discretisation (the same of the FE's estimated error columns), fe_size and fe_modes (the
+// fewest and most FE modes a pose computed, and the poses where fe.modes_max cut the Sturm
+// count of fe.modes = "auto").
 class MapStatistics {
  public:
   MapStatistics(const compare::Selection& selection, int fe_modes, double error_length);
   void add(const compare::PoseRecord& p);
   std::size_t poses() const { return poses_; }
   std::size_t reachable() const { return reachable_; }
-  nlohmann::json json() const;  // counts, errors, fe_size
+  nlohmann::json json() const;  // counts, errors, fe_size, fe_modes
 
  private:
   compare::Selection selection_;
@@ -46,6 +48,8 @@ class MapStatistics {
   std::map<std::string, std::size_t> reasons_;
   double lo_[2][2], hi_[2][2];          // [variant][dofs, elements]
   std::size_t certificate_[2][3] = {};  // [variant][certified, not certified, failed]
+  int modes_lo_[2] = {0, 0}, modes_hi_[2] = {0, 0};
+  std::size_t modes_capped_[2] = {};
 };
 
 // Exact medians of every column of a timings.csv (`<name>_median`, null where a column has no

@@ -86,9 +86,9 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
     map.timing.assign(o.grid.size(), PoseTiming{});
   }
   map.line_done.assign(ny, 0);
-  const io::MapTable table(o.selection, settings.fe.modes, map.error_length());
+  const io::MapTable table(o.selection, compare::fe_mode_columns(settings), map.error_length());
   const io::TimingTable ttable(o.selection);
-  io::MapStatistics stats(o.selection, settings.fe.modes, map.error_length());
+  io::MapStatistics stats(o.selection, compare::fe_mode_columns(settings), map.error_length());
   std::optional<plots::MapFields> fields;
   if (o.figures) fields.emplace(settings, o.selection, o.grid);
 

@@ -175,7 +175,7 @@ nlohmann::json study_metrics(const MapResult& map, const nlohmann::json& timing_
   m["poses"] = map.poses.size();
   m["reachable"] = reachable;
   const double L = map.error_length();
-  const int fe_modes = map.settings.fe.modes;
+  const int fe_modes = compare::fe_mode_columns(map.settings);
   for (const Variant v : {Variant::Passive, Variant::NoPassive}) {
     const std::string p = compare::name(v);
     const std::function<double(const PoseRecord&)> errors[3] = {

@@ -90,6 +90,7 @@ Model::Model(const mechanism::Params& p, const Options& o)
   if (!(o.element_length >= 0) || !std::isfinite(o.element_length))
     throw std::invalid_argument("fe.element_length must be >= 0 and finite");
   if (o.modes < 1) throw std::invalid_argument("fe.modes must be >= 1");
+  if (o.modes_max < 0) throw std::invalid_argument("fe.modes_max must be >= 0");
   if (o.platform == MemberModel::Beam && !(p.link[5].area > 0 && p.link[5].inertia > 0))
     throw std::invalid_argument("fe.platform = beam needs links.l5 area and I > 0");
   if (o.cursor == MemberModel::Beam && !(p.cursor.area > 0 && p.cursor.inertia > 0))
@@ -330,7 +331,7 @@ struct Stages {
 
   template <int N>
   static fem::Status solve(const Model& model, Mesh& m, Result& res, const mechanism::Data& md,
-                           Variant v) {
+                           Variant v, double below_hz) {
     Clock::time_point t = Clock::now();
     res.reused = mesh(model, md, v, m);
     res.seconds.mesh = seconds_since(t);
@@ -359,6 +360,7 @@ struct Stages {
     res.member_energy.setZero();
     res.seconds.statics = res.seconds.eigen = 0;
     res.certificate = fem::Certificate{};
+    res.modes_below = -1;
 
     res.status = m.statics_.factorize(sys);
     res.seconds.factor = seconds_since(t);
@@ -375,12 +377,15 @@ struct Stages {
 
     fem::EigenOptions eo;
     eo.num_modes = model.options.modes;
-    if (model.options.modes_below_hz > 0) {
-      const double w = 2 * std::numbers::pi * model.options.modes_below_hz;
+    if (below_hz > 0) {
+      const double w = 2 * std::numbers::pi * below_hz;
       int below = -1;
       for (int p = 0; p < 4 && below < 0; ++p)
         below = m.eigen_.count_below(sys.Kr(), sys.Mr(), w * w * (1 + 1e-9 * (1 << p)));
+      res.modes_below = below;
       eo.num_modes = std::max(3, below);
+      if (model.options.modes_max > 0)
+        eo.num_modes = std::min(eo.num_modes, model.options.modes_max);
     }
     eo.num_modes = std::min(eo.num_modes, res.dofs - 1);
     eo.method = fem::EigenMethod::StandardLanczos;
@@ -424,10 +429,17 @@ void build_mesh(const Model& model, Data& data, const mechanism::Data& pose, Var
   Stages::build_only(model, pose, variant, data.mesh(variant));
 }
 
-fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
+fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant,
+                     double modes_below_hz) {
   if (variant == Variant::Passive)
-    return Stages::solve<3>(model, data.mesh(variant), data.result(variant), pose, variant);
-  return Stages::solve<2>(model, data.mesh(variant), data.result(variant), pose, variant);
+    return Stages::solve<3>(model, data.mesh(variant), data.result(variant), pose, variant,
+                            modes_below_hz);
+  return Stages::solve<2>(model, data.mesh(variant), data.result(variant), pose, variant,
+                          modes_below_hz);
+}
+
+fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
+  return evaluate(model, data, pose, variant, model.options.modes_below_hz);
 }
 
 }  // namespace stiffmap::mesh

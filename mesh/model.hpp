@@ -75,6 +75,9 @@ struct Result {
   // docs/mesh.md). Filled whenever status is ok; a result that is not certified keeps its
   // numbers, and certificate.reason() says why.
   fem::Certificate certificate;
+  // With a frequency bound (Options::modes_below_hz or evaluate's): the Sturm count of the modes
+  // below it, before the floor of 3 and the cap Options::modes_max; -1 for a fixed count.
+  int modes_below = -1;
   Seconds seconds;
 };
 
@@ -162,6 +165,10 @@ struct Data {
 // mechanism::workspace_check; nothing is solved again here). Fills data.result(variant) and
 // returns its status: a singular FE system is reported there, never thrown.
 fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant);
+// The same with the modes below `modes_below_hz` (> 0; Options::modes_below_hz for this pose only,
+// at least 3, at most Options::modes_max when > 0).
+fem::Status evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant,
+                     double modes_below_hz);
 
 // Only the mesh of one variant at `pose` (no solve): for drawing and for tests.
 void build_mesh(const Model& model, Data& data, const mechanism::Data& pose, Variant variant);

@@ -18,8 +18,9 @@ struct Options {
   MemberModel platform = MemberModel::Rigid;
   int modes = 6;
   // > 0: instead of `modes`, every mode below this frequency (Hz; counted by the Sturm sequence
-  // of K_r - (2 pi f)^2 M_r at each pose), at least 3.
+  // of K_r - (2 pi f)^2 M_r at each pose), at least 3 and, when modes_max > 0, at most modes_max.
   double modes_below_hz = 0;
+  int modes_max = 12;
   // The Sturm count and residual checks of every solve (Result::certificate); off only to
   // measure their cost.
   bool certify = true;

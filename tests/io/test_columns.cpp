@@ -45,7 +45,7 @@ TEST(Columns, RowsReadBackToTheSameText) {
   const Settings st = settings(Config::defaults());
   for (const auto& s : selections()) {
     Evaluator ev(st, s);
-    const MapTable t(s, st.fe.modes, st.mech.link[5].length);
+    const MapTable t(s, compare::fe_mode_columns(st), st.mech.link[5].length);
     std::vector<PoseRecord> poses = {ev.record(0, 550), ev.record(-200, 470, true),
                                      ev.record(0, 100)};
     PoseRecord failed = poses[0];
@@ -70,7 +70,7 @@ TEST(Columns, ADamagedRowIsRefusedWithFileLineAndColumn) {
   const Settings st = settings(Config::defaults());
   const Selection s;
   Evaluator ev(st, s);
-  const MapTable t(s, st.fe.modes, st.mech.link[5].length);
+  const MapTable t(s, compare::fe_mode_columns(st), st.mech.link[5].length);
   const std::string row = t.row(ev.record(0, 550));
   auto cells = parse_csv(t.header() + "\n" + row + "\n").rows.at(0);
   const auto names = t.names();
@@ -127,7 +127,7 @@ TEST(Columns, TimingRowsReadBackToTheSameText) {
 TEST(Columns, CertifiedColumnReadsBack) {
   const Settings st = settings(Config::defaults());
   Evaluator ev(st, Selection{});
-  const MapTable t(Selection{}, st.fe.modes, st.mech.link[5].length);
+  const MapTable t(Selection{}, compare::fe_mode_columns(st), st.mech.link[5].length);
   const auto names = t.names();
   const auto at = [&](const std::string& n) {
     return static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin());

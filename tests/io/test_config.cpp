@@ -66,7 +66,9 @@ TEST(Config, DefaultsAreTable1InSI) {
   EXPECT_EQ(s.mech.load_mz, 0.0);
   EXPECT_EQ(s.lumped.passive_inertia, stiffmap::lumped::PassiveInertia::Paper);
   EXPECT_EQ(s.fe.elements_per_link, 8);
-  EXPECT_EQ(s.fe.modes, 6);
+  EXPECT_TRUE(s.fe_modes_auto);
+  EXPECT_EQ(s.fe.modes_max, 12);
+  EXPECT_EQ(stiffmap::compare::fe_mode_columns(s), 12);
   EXPECT_EQ(s.fe.cursor, stiffmap::mesh::MemberModel::Rigid);
   EXPECT_EQ(s.fe.platform, stiffmap::mesh::MemberModel::Rigid);
 }
@@ -90,6 +92,46 @@ TEST(Config, PrintThenLoadGivesTheSameConfig) {
   d2.load_string(d.to_toml());
   EXPECT_EQ(d2, d);
   EXPECT_TRUE(std::isinf(d2.number("actuators.stiffness_Nm_per_rad")));
+}
+
+// fe.modes is "auto" or a count; both print and load back identically, and an integer turns
+// "auto" off.
+TEST(Config, FeModesIsAutoOrACount) {
+  Config c = Config::defaults();
+  EXPECT_EQ(c.text("fe.modes"), "auto");
+  EXPECT_NE(c.to_toml().find("modes = \"auto\""), std::string::npos);
+  c.set("fe.modes", "8");
+  EXPECT_EQ(c.integer("fe.modes"), 8);
+  auto s = settings(c);
+  EXPECT_FALSE(s.fe_modes_auto);
+  EXPECT_EQ(s.fe.modes, 8);
+  EXPECT_EQ(stiffmap::compare::fe_mode_columns(s), 8);
+  Config back = Config::defaults();
+  back.load_string(c.to_toml());
+  EXPECT_EQ(back, c);
+  c.set("fe.modes", "\"auto\"");
+  c.set("fe.modes_max", "9");
+  s = settings(c);
+  EXPECT_TRUE(s.fe_modes_auto);
+  EXPECT_EQ(stiffmap::compare::fe_mode_columns(s), 9);
+  back = Config::defaults();
+  back.load_string(c.to_toml());
+  EXPECT_EQ(back, c);
+  c.load_string("fe.modes = 5\n");
+  EXPECT_EQ(c.integer("fe.modes"), 5);
+  c.load_string("fe.modes = \"auto\"\n");
+  EXPECT_EQ(c.text("fe.modes"), "auto");
+
+  auto msg = error_of([&] { c.set("fe.modes", "all"); });
+  EXPECT_NE(msg.find("fe.modes"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("all"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("\"auto\" or an integer"), std::string::npos) << msg;
+  msg = error_of([&] { c.load_string("fe.modes = \"many\"\n"); });
+  EXPECT_NE(msg.find("\"auto\" or an integer"), std::string::npos) << msg;
+  msg = error_of([&] { c.load_string("fe.modes = 2.5\n"); });
+  EXPECT_NE(msg.find("wrong type"), std::string::npos) << msg;
+  EXPECT_THROW(c.set("fe.modes", "0"), ConfigError);
+  EXPECT_THROW(c.set("fe.modes_max", "0"), ConfigError);
 }
 
 TEST(Config, FileAndSetOverride) {

@@ -67,7 +67,7 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
   Evaluator ev(s, o.selection);
   mechanism::Model mech(s.mech);
   mechanism::Data data;
-  const MapTable table(o.selection, s.fe.modes, s.mech.link[5].length);
+  const MapTable table(o.selection, compare::fe_mode_columns(s), s.mech.link[5].length);
   std::size_t reachable = 0;
   for (std::size_t k = 0; k < o.grid.size(); ++k) {
     const double x = o.grid.x(k), y = o.grid.y(k);
