@@ -22,10 +22,16 @@ void pair_impl(const R& lum, const R& cons, const Eigen::MatrixXd& platform_mode
       const Eigen::Matrix<double, N, 1> pl = lum.modes.col(l);
       const double num = pl.dot(lum.Mx * phi), ll = pl.dot(lum.Mx * pl);
       res.mac_matrix(l, i) = ll * ff > 0 ? num * num / (ll * ff) : 0.0;
-      res.participation(l, i) = ll > 0 ? num * num / ll : 0.0;
+      const double num_c = pl.dot(cons.Mx * phi), ll_c = pl.dot(cons.Mx * pl);
+      res.participation(l, i) = ll_c > 0 ? num_c * num_c / ll_c : 0.0;
     }
   }
-  res.matched_to_lumped = pair_modes(res.participation, kMinParticipation);
+  // A pair whose shapes at B disagree is no pair, whatever modal mass they share.
+  Eigen::Matrix<double, N, Eigen::Dynamic> score = res.participation;
+  for (int i = 0; i < k; ++i)
+    for (int l = 0; l < N; ++l)
+      if (!(res.mac_matrix(l, i) >= kMinMac)) score(l, i) = 0;
+  res.matched_to_lumped = pair_modes(score, kMinParticipation);
   res.mac.resize(N);
   for (int l = 0; l < N; ++l)
     res.mac[l] = res.matched_to_lumped[l] >= 0 ? res.mac_matrix(l, res.matched_to_lumped[l]) : 0;

@@ -21,14 +21,23 @@ std::vector<int> pair_modes(const Eigen::MatrixXd& score, double min_score = 0.0
 // instead of being given a wrong one.
 inline constexpr double kMinParticipation = 0.5;
 
+// Nor with an FE mode whose motion at B has a MAC (in the caller's reading) below this with the
+// lumped mode's: the lumped mode is then reported unpaired rather than compared with a mode of
+// another shape (docs/mesh.md, "Modes, energy per member, MAC, share and pairing").
+inline constexpr double kMinMac = 0.8;
+
 // One variant at one pose, N = pose_dofs(variant) lumped modes against k FE modes.
 struct Pairing {
   Eigen::MatrixXd mac_matrix;  // N x k: lumped mode i vs FE mode j, M_x-weighted
-  // N x k: (phi_L,i^T M_x phi_B,j)^2 / (phi_L,i^T M_x phi_L,i) = MAC_ij times FE mode j's modal
-  // mass in platform motion; the pairing score (MAC alone cannot tell a local link mode whose
-  // small motion at B happens to point along a lumped mode from the global mode, docs/mesh.md).
+  // N x k: (phi_L,i^T M_c phi_B,j)^2 / (phi_L,i^T M_c phi_L,i), M_c the consistent reading's M_x:
+  // FE mode j's modal mass along lumped mode i; the pairing score (MAC alone cannot tell a local
+  // link mode whose small motion at B happens to point along a lumped mode from the global mode,
+  // docs/mesh.md). M_c, not the caller's M_x: the FE modes are normalised in the FE's mass, whose
+  // rigid-link part is M_c, so that one lumped mode's participations sum to at most about 1.
   Eigen::MatrixXd participation;
-  std::vector<int> matched_to_lumped;  // N: FE mode paired with lumped mode i, -1 if none
+  // N: FE mode paired with lumped mode i (participation > kMinParticipation, MAC >= kMinMac), -1
+  // if none.
+  std::vector<int> matched_to_lumped;
   std::vector<double> mac;             // N: MAC of that pair (0 if none)
   std::vector<double> platform_share;  // k: phi_B^T M_x(consistent) phi_B, ~1 global, ~0 local
 };

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
+#include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
 #include "compare/pairing.hpp"
 #include "tests/mesh/common.hpp"
@@ -200,6 +202,121 @@ TEST(Pairing, EvaluatorPairsLikeTheModelsDo) {
       EXPECT_LE((ra.member_energy - data.result(v).member_energy).cwiseAbs().maxCoeff(), 1e-9);
     }
   }
+}
+
+// Near the crank singularity the passive chain's inertia couples x and theta strongly, and the
+// paper reading's M_x (without the cursor's lever term) misses it: in its metric FE mode 3 (60.1
+// Hz) carried 8.2 "modal masses" of lumped mode 1 and took the pair (-79 %). In the consistent
+// metric, in which the FE modes are normalised, lumped f1 pairs with FE mode 1 (8.42 Hz, the global
+// mode), one lumped mode's participations sum to about 1, and the consistent reading's three modes
+// pair one to one within 3 %: the +47 % left is the paper reading's, near this singularity.
+TEST(Pairing, NearTheCrankSingularityLumpedF1PairsWithTheGlobalLowestFeMode) {
+  Settings settings{mechanism::table1(), {}, {}};
+  settings.fe_modes_auto = true;
+  Evaluator ev(settings, {});
+  Settings consistent = settings;
+  consistent.lumped.passive_inertia = lumped::PassiveInertia::Consistent;
+  Evaluator ev_c(consistent, {});
+  for (const double x : {-380.0, 380.0}) {
+    const PoseRecord p = ev.record(x, 460);
+    const VariantResult& fe = p.at(ModelKind::Fe, Variant::Passive);
+    const VariantResult& lu = p.at(ModelKind::Lumped, Variant::Passive);
+    ASSERT_TRUE(fe.computed && lu.computed) << fe.error;
+    EXPECT_TRUE(fe.certified);
+    EXPECT_NEAR(lu.frequencies_hz[0], 12.41, 0.01);
+    EXPECT_NEAR(fe.frequencies_hz[0], 8.42, 0.01);
+    EXPECT_EQ(fe.matched_to_lumped[0], 0) << x;
+    EXPECT_EQ(fe.matched_to_lumped[1], 1) << x;
+    EXPECT_GT(fe.platform_share[0], 0.99);
+    EXPECT_GT(fe.mac[0], 0.99);
+    const double e1 = frequency_error(p, Variant::Passive, 0);
+    std::printf("[singular] (%g, 460) mm: lumped f1 %.2f Hz vs FE mode %d %.2f Hz: %+.1f %%\n", x,
+                lu.frequencies_hz[0], fe.matched_to_lumped[0] + 1, fe.frequencies_hz[0], 100 * e1);
+    EXPECT_NEAR(e1, 0.473, 0.01);
+    // Lumped f3 (143 Hz, the paper reading's rotation) has no FE mode of its shape and modal mass.
+    EXPECT_EQ(fe.matched_to_lumped[2], -1);
+
+    mesh::test::Case data;
+    const mesh::Model model(settings.mech, settings.fe);
+    ASSERT_EQ(mesh::test::evaluate(model, data, {x * 1e-3, 0.46, 0}), mechanism::Reason::Reachable);
+    const Pairing pr = paired(data, Variant::Passive);
+    for (int l = 0; l < 3; ++l) EXPECT_LT(pr.participation.row(l).sum(), 1.05) << l;
+
+    const PoseRecord c = ev_c.record(x, 460);
+    const VariantResult& fc = c.at(ModelKind::Fe, Variant::Passive);
+    EXPECT_EQ(fc.matched_to_lumped, (std::vector<int>{0, 1, 2}));
+    for (int l = 0; l < 3; ++l)
+      EXPECT_LT(std::abs(frequency_error(c, Variant::Passive, l)), 0.03) << l;
+  }
+}
+
+// A lumped mode sharing more than half its modal mass with an FE mode whose shape at B is another
+// (MAC below kMinMac) stays unpaired: an FE "mode" M_x-normalised, 0.6 of lumped mode 1 and 0.4 of
+// mode 2 (MAC 0.6 and 0.4), then 0.85 / 0.15 (paired).
+TEST(Pairing, APairBelowTheMacThresholdIsUnpaired) {
+  const mechanism::Model mech(mechanism::table1());
+  mechanism::Data md;
+  ASSERT_EQ(mechanism::workspace_check(mech, md, {0.05, 0.55, 0}), mechanism::Reason::Reachable);
+  const lumped::Model lm(mechanism::table1());
+  lumped::Data ld;
+  lumped::evaluate(lm, ld, md, Variant::Passive);
+  const auto& r = ld.passive;
+  const auto unit = [&](int l) {
+    const Eigen::Vector3d a = r.modes.col(l);
+    return Eigen::Vector3d(a / std::sqrt(a.dot(r.Mx * a)));
+  };
+  for (const double w : {0.6, 0.85}) {
+    Eigen::MatrixXd fe(3, 1);
+    fe.col(0) = std::sqrt(w) * unit(0) + std::sqrt(1 - w) * unit(1);
+    Pairing p;
+    pair(r, r, fe, p);
+    EXPECT_NEAR(p.mac_matrix(0, 0), w, 1e-9);
+    EXPECT_NEAR(p.participation(0, 0), w, 1e-9);
+    EXPECT_EQ(p.matched_to_lumped[0], w >= kMinMac ? 0 : -1) << w;
+    EXPECT_EQ(p.mac[0], w >= kMinMac ? p.mac_matrix(0, 0) : 0.0);
+  }
+}
+
+// fe.modes = "auto": the Sturm count below 1.3 x the variant's highest lumped frequency, at least
+// 3. At (0, 550) mm with the chain: 7 modes below 1.3 x 308 Hz, the seventh the platform rotation
+// paired with lumped f3; without the chain 2 below 1.3 x 44 Hz, so 3. A cap below the count keeps
+// the cap's modes and says so in modes_below.
+TEST(Pairing, AutoModesPairEveryLumpedMode) {
+  Settings settings{mechanism::table1(), {}, {}};
+  settings.fe_modes_auto = true;
+  Evaluator ev(settings, {});
+  const PoseRecord p = ev.record(0, 550);
+  const VariantResult& fp = p.at(ModelKind::Fe, Variant::Passive);
+  const VariantResult& fn = p.at(ModelKind::Fe, Variant::NoPassive);
+  ASSERT_TRUE(fp.computed && fn.computed);
+  const double bound =
+      kAutoModesFactor * p.at(ModelKind::Lumped, Variant::Passive).frequencies_hz[2];
+  EXPECT_EQ(fp.modes_below, 7);
+  ASSERT_EQ(fp.frequencies_hz.size(), 7u);
+  EXPECT_LT(fp.frequencies_hz.back(), bound);
+  EXPECT_TRUE(fp.certified);
+  EXPECT_EQ(fp.matched_to_lumped, (std::vector<int>{0, 1, 6}));
+  EXPECT_GT(fp.mac[2], 0.9);
+  EXPECT_TRUE(std::isfinite(frequency_error(p, Variant::Passive, 2)));
+  EXPECT_EQ(fn.modes_below, 2);
+  EXPECT_EQ(fn.frequencies_hz.size(), 3u);
+  EXPECT_EQ(fn.matched_to_lumped, (std::vector<int>{0, 1}));
+
+  settings.fe.modes_max = 5;
+  Evaluator capped(settings, {});
+  const PoseRecord pc = capped.record(0, 550);
+  const VariantResult& c = pc.at(ModelKind::Fe, Variant::Passive);
+  EXPECT_EQ(c.modes_below, 7);
+  EXPECT_EQ(c.frequencies_hz.size(), 5u);
+  EXPECT_TRUE(c.certified);
+  EXPECT_EQ(c.matched_to_lumped[2], -1);
+
+  settings.fe_modes_auto = false;
+  Evaluator fixed(settings, {});
+  const PoseRecord pf = fixed.record(0, 550);
+  const VariantResult& f = pf.at(ModelKind::Fe, Variant::Passive);
+  EXPECT_EQ(f.modes_below, -1);
+  EXPECT_EQ(f.frequencies_hz.size(), 6u);
 }
 
 }  // namespace
