@@ -33,6 +33,7 @@ MapFields::MapFields(const compare::Settings& settings, const compare::Selection
         for (int c = 0; c < 2; ++c) values_[field::deflection_error(v, c)].assign(n, kNaNf);
         for (bool lowest : {false, true})
           values_[field::frequency_error(v, lowest)].assign(n, kNaNf);
+        if (v == Variant::Passive) values_[field::f3_error()].assign(n, kNaNf);
       }
 }
 
@@ -59,6 +60,7 @@ void MapFields::add(std::size_t k, const compare::PoseRecord& p) {
     put(field::deflection_error(v, 1), e.dy);
     put(field::frequency_error(v, false), compare::frequency_error(p, v, 0));
     put(field::frequency_error(v, true), compare::lowest_frequency_error(p, v));
+    if (v == Variant::Passive) put(field::f3_error(), compare::frequency_error(p, v, 2));
   }
   for (auto v : compare::kVariants) {
     if (values_[field::fe_error(v, 0)].empty()) continue;

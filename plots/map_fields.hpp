@@ -16,7 +16,7 @@ namespace stiffmap::plots {
 
 // The plotted quantities, one index each.
 namespace field {
-constexpr int kCount = 24;
+constexpr int kCount = 25;
 // δx (q = 0), δy (1) in m, f1 (2) in Hz, of a model and variant.
 constexpr int result(compare::ModelKind m, compare::Variant v, int q) {
   return (static_cast<int>(m) * 2 + static_cast<int>(v)) * 3 + q;
@@ -31,6 +31,9 @@ constexpr int frequency_error(compare::Variant v, bool lowest) {
 }
 // The FE's estimated relative discretisation error of mode j + 1's frequency (j = 0, 1).
 constexpr int fe_error(compare::Variant v, int j) { return 20 + static_cast<int>(v) * 2 + j; }
+// Relative error of lumped f3 (the platform rotation, with the passive chain only) against its
+// paired FE mode, as map.csv's err_passive_f3_rel.
+constexpr int f3_error() { return 24; }
 }  // namespace field
 
 class MapFields {

@@ -237,7 +237,9 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<in
       o,
       (unit == "%" ? title : title + " (round-off level)") + d.certificate_text + sampling_note(d),
       2);
-  fig.height = fields.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
+  fig.height = fields.size() <= 2   ? o.height * 5 / 8
+               : fields.size() <= 4 ? o.height * 3 / 4
+                                    : o.height;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
   if (o.error_range_percent && unit == "%") {
@@ -451,13 +453,17 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
                      p / "error_deflection.png", written);
       },
       [&] {
-        error_figure(d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true)},
-                     {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
-                      "(b) f₁ vs its MAC-paired FE mode, without passive chain",
-                      "(c) f₁ vs the lowest FE mode, with passive chain",
-                      "(d) f₁ vs the lowest FE mode, without passive chain"},
-                     "(lumped − FE) / FE", "First-frequency error of the lumped model",
-                     p / "error_frequency.png", written);
+        error_figure(
+            d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true), field::f3_error()},
+            {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
+             "(b) f₁ vs its MAC-paired FE mode, without passive chain",
+             "(c) f₁ vs the lowest FE mode, with passive chain",
+             "(d) f₁ vs the lowest FE mode, without passive chain",
+             "(e) f₃ (platform rotation) vs its MAC-paired FE mode, with passive chain"},
+            "(lumped − FE) / FE",
+            has(d, field::f3_error()) ? "Frequency error of the lumped model (f₁, f₃)"
+                                      : "First-frequency error of the lumped model",
+            p / "error_frequency.png", written);
       },
       [&] {
         error_figure(d, o,
