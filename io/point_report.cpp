@@ -66,6 +66,7 @@ nlohmann::ordered_json variant_json(const VariantResult& r, Variant v, bool lump
       parts.push_back(p);
     }
     j["parts"] = parts;
+    if (r.modes_below >= 0) j["modes_below"] = r.modes_below;
     j["certified"] = r.certified;
     j["certificate"] = certificate_json(r.certificate);
     j["dofs"] = r.dofs;
@@ -232,6 +233,11 @@ std::string point_text(const Settings& settings, const PoseRecord& p) {
                j < b.platform_share.size() ? b.platform_share[j] : 0.0, part_name(part),
                shares[part], paired);
       }
+      if (b.modes_below > static_cast<int>(b.frequencies_hz.size()))
+        append(s,
+               "  FE modes capped: %d below the fe.modes = \"auto\" bound, %zu computed "
+               "(fe.modes_max)\n",
+               b.modes_below, b.frequencies_hz.size());
       const fem::Certificate& c = b.certificate;
       if (b.certified)
         append(s,

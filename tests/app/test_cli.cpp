@@ -101,7 +101,8 @@ TEST(Cli, PointJsonHasTheDocumentedKeys) {
                           "\"mac\"",
                           "\"certified\": true",
                           "\"certificate\"",
-                          "\"sturm_count\": 6",
+                          "\"modes_below\": 7",
+                          "\"sturm_count\": 7",
                           "\"dofs\"",
                           "\"elements\"",
                           "\"seconds\"",
@@ -110,10 +111,13 @@ TEST(Cli, PointJsonHasTheDocumentedKeys) {
     EXPECT_NE(r.out.find(key), std::string::npos) << key;
 }
 
-// A mesh too fine for double precision: the numbers are printed, marked, and the exit is 1.
+// A mesh too fine for double precision: the numbers are printed, marked, and the exit is 1. With
+// 6 modes the variant without the chain fails on its static residual (with "auto" its 3 modes fail
+// the Sturm count first).
 TEST(Cli, PointWithAnUncertifiedFeVariantExitsOneWithTheReason) {
   const auto dir = scratch();
-  const auto json = stiffmap("point 0 550 --json --set fe.elements_per_link=1000", dir);
+  const auto json =
+      stiffmap("point 0 550 --json --set fe.elements_per_link=1000 --set fe.modes=6", dir);
   EXPECT_EQ(json.status, 1) << json.err;
   EXPECT_NE(json.out.find("\"certified\": false"), std::string::npos) << json.out;
   EXPECT_NE(json.out.find("static residual"), std::string::npos) << json.out;
