@@ -531,7 +531,9 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
   const double label_h = Canvas::measure("x", s.font).height;
   const std::string bar_label = with_unit(panel.quantity, panel.unit);
   const double swatch_text_w =
-      any_unreachable ? Canvas::measure("unreachable", s.tick_font).width + s.tick_font + s.pad : 0;
+      any_unreachable
+          ? Canvas::measure(panel.missing_label, s.tick_font).width + s.tick_font + s.pad
+          : 0;
   const double bar_column = std::max(
       s.axis + s.tick + s.pad + max_label_width(ct_guess.labels, s.tick_font) + s.pad + label_h,
       swatch_text_w - bar_w);
@@ -648,7 +650,7 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
     const double half = 0.45 * s.tick_font;
     const double cy = plot.y1 - half;
     c.rect(bar.x0, cy - half, bar.x0 + 2 * half, cy + half, Color::from(kUnreachableGrey));
-    c.text("unreachable", bar.x0 + 2 * half + s.pad, cy, s.tick_font, kBlack, HAlign::left,
+    c.text(panel.missing_label, bar.x0 + 2 * half + s.pad, cy, s.tick_font, kBlack, HAlign::left,
            VAlign::middle);
   }
 }

@@ -48,6 +48,7 @@ struct HeatMapPanel {
   int auto_contours = 0;
   bool draw_boundary = true;  // outline of the reachable cells
   std::vector<Overlay> overlays;
+  std::string missing_label = "unreachable";  // legend of the grey (non-finite) cells
 };
 
 struct Category {

@@ -219,8 +219,8 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
 
 void error_figure(const MapData& d, const FigureOptions& o, const std::vector<int>& cols,
                   const std::vector<std::string>& titles, const std::string& quantity,
-                  const std::string& title, const fs::path& path,
-                  std::vector<std::string>& written) {
+                  const std::string& title, const fs::path& path, std::vector<std::string>& written,
+                  const std::string& missing = "unreachable") {
   std::vector<FieldGrid> fields;
   std::vector<std::string> shown;
   for (std::size_t i = 0; i < cols.size(); ++i)
@@ -248,7 +248,9 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<in
   }
   for (std::size_t i = 0; i < fields.size(); ++i) {
     for (double& v : fields[i].values) v *= factor;
-    fig.panels.push_back(heat(shown[i], fields[i], quantity, unit, scale, 0));
+    HeatMapPanel panel = heat(shown[i], fields[i], quantity, unit, scale, 0);
+    panel.missing_label = missing;
+    fig.panels.push_back(std::move(panel));
   }
   output::save_figure(fig, path);
   written.push_back(path.string());
@@ -463,7 +465,7 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
             "(lumped − FE) / FE",
             has(d, field::f3_error()) ? "Frequency error of the lumped model (f₁, f₃)"
                                       : "First-frequency error of the lumped model",
-            p / "error_frequency.png", written);
+            p / "error_frequency.png", written, "unreachable or unpaired");
       },
       [&] {
         error_figure(d, o,
