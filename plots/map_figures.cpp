@@ -12,6 +12,7 @@
 #include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
 #include "mechanism/kinematics.hpp"
+#include "output/field.hpp"
 #include "output/figure.hpp"
 
 namespace stiffmap::plots {
@@ -34,8 +35,8 @@ struct MapData {
   const compare::Settings& settings;
   std::string load_text;         // "load at B: Fx = 0 N, ..."
   std::string certificate_text;  // " — N poses not certified" (FE failed or not certified), or ""
-  // The grid indices drawn: all of them, unless the grid has more points along an axis than
-  // half the figure has pixels; then every stride-th (and the last), as a pixel cannot show more.
+  // The grid indices drawn: all of them, unless the grid has more points along an axis than a
+  // quarter of the figure's pixels; then every stride-th (and the last): a pixel shows no more.
   std::vector<std::size_t> ix, iy;
   std::size_t stride = 1;
 };
@@ -49,7 +50,9 @@ std::vector<std::size_t> sampled(std::size_t n, std::size_t stride) {
 
 MapData view(const MapFields& f, const FigureOptions& o) {
   MapData d{f, f.grid().x_mm, f.grid().y_mm, f.settings(), "", "", {}, {}, 1};
-  const std::size_t cap_x = std::max(2, o.width / 2), cap_y = std::max(2, o.height / 2);
+  // A panel is at most about a third of the figure along each axis: a quarter of its pixels
+  // keeps about one grid cell a pixel, and the renderer's memory bounded (~300 B a cell).
+  const std::size_t cap_x = std::max(2, o.width / 4), cap_y = std::max(2, o.height / 4);
   d.stride = std::max((d.x_mm.size() + cap_x - 1) / cap_x, (d.y_mm.size() + cap_y - 1) / cap_y);
   d.stride = std::max<std::size_t>(1, d.stride);
   d.ix = sampled(d.x_mm.size(), d.stride);
@@ -210,9 +213,27 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
   f.height = o.height * 9 / 20;
   const auto scale = magnitude_scale(o, o.frequency_range_hz);
   std::size_t i = 0;
-  for (const auto& [v, title] : vs)
-    f.panels.push_back(heat(panel_letter(i++) + "f₁, " + title,
-                            field(d, field::result(model, v, 2), 1), "f₁", "Hz", scale));
+  for (const auto& [v, title] : vs) {
+    HeatMapPanel panel = heat(panel_letter(i++) + "f₁, " + title,
+                              field(d, field::result(model, v, 2), 1), "f₁", "Hz", scale);
+    // Where the lowest FE mode is a link's own vibration, f₁ is not the mechanism's: outline it.
+    if (model == ModelKind::Fe && has(d, field::lowest_local(v))) {
+      const FieldGrid local = field(d, field::lowest_local(v), 1);
+      bool first = true;
+      for (auto& line : output::contour_lines(local, 0.5)) {
+        output::Overlay o;
+        o.points_mm = std::move(line);
+        o.color = {255, 255, 255};
+        o.width_px = 2.5;
+        o.dashed = true;
+        if (first) o.label = "lowest FE mode local (a link's, no lumped counterpart) inside";
+        first = false;
+        panel.overlays.push_back(std::move(o));
+      }
+      if (!first) panel.title += " (dashed: lowest mode local)";
+    }
+    f.panels.push_back(std::move(panel));
+  }
   output::save_figure(f, path);
   written.push_back(path.string());
 }

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
@@ -202,4 +203,51 @@ TEST(Cli, MapRowsAgreeWithPoint) {
     EXPECT_NEAR(std::stod(cells[col("lumped_passive_f1_hz")]), lf, 1e-12 * lf);
   }
   EXPECT_EQ(rows, 9);
+}
+
+// A map whose FE results the solver cannot vouch for keeps its files, marks those poses and
+// exits 1: at 1000 elements a link the static residual is beyond its bound (docs/fem.md).
+TEST(Cli, MapWithUncertifiedFeResultsExitsOneAndMarksThem) {
+  const auto dir = scratch();
+  const auto r = stiffmap(
+      "--set fe.elements_per_link=1000 map --grid 2x1 --region 0:10,550:550 "
+      "--model fe --variant no_passive --no-figures --no-fe-error --out " +
+          (dir / "m").string(),
+      dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("not certified"), std::string::npos) << r.err;
+  const std::string csv = cli::slurp(dir / "m" / "map.csv");
+  const auto header = csv.substr(0, csv.find('\n'));
+  EXPECT_NE(header.find("fe_no_passive_certified"), std::string::npos);
+  EXPECT_NE(cli::slurp(dir / "m" / "summary.json").find("\"not_certified\": 2"), std::string::npos);
+
+  const auto ok = stiffmap(
+      "map --grid 2x1 --region 0:10,550:550 --model fe --variant no_passive "
+      "--no-figures --out " +
+          (dir / "ok").string(),
+      dir);
+  EXPECT_EQ(ok.status, 0) << "the default mesh is certified: " << ok.err;
+}
+
+TEST(Cli, PointBudgetJsonListsTheLadderInOrderWithTheLumpedKeys) {
+  const auto dir = scratch();
+  const auto r = stiffmap("point 0 550 --budget --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("budget"));
+  const std::vector<std::string> want = {"lumped_paper", "lumped_consistent", "guyan",   "fe",
+                                         "fe_cursor",    "fe_platform",       "fe_shear"};
+  ASSERT_EQ(j["budget"].size(), want.size());
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    const auto& rung = j["budget"][k];
+    EXPECT_EQ(rung["rung"], want[k]);
+    for (const char* v : {"passive", "no_passive"})
+      for (const char* key : {"deflection", "compliance", "frequencies_hz"})
+        EXPECT_TRUE(rung[v].contains(key)) << want[k] << " " << v << " " << key;
+    EXPECT_EQ(rung["passive"]["frequencies_hz"].size(), 3u);
+    EXPECT_EQ(rung["no_passive"]["frequencies_hz"].size(), 2u);
+  }
+  // The first rung is the lumped model of `point` itself.
+  EXPECT_EQ(j["budget"][0]["passive"]["frequencies_hz"][0],
+            j["lumped"]["passive"]["frequencies_hz"][0]);
 }
