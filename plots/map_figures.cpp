@@ -240,8 +240,8 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
 
 void error_figure(const MapData& d, const FigureOptions& o, const std::vector<int>& cols,
                   const std::vector<std::string>& titles, const std::string& quantity,
-                  const std::string& title, const fs::path& path,
-                  std::vector<std::string>& written) {
+                  const std::string& title, const fs::path& path, std::vector<std::string>& written,
+                  const std::string& missing = "unreachable") {
   std::vector<FieldGrid> fields;
   std::vector<std::string> shown;
   for (std::size_t i = 0; i < cols.size(); ++i)
@@ -258,7 +258,9 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<in
       o,
       (unit == "%" ? title : title + " (round-off level)") + d.certificate_text + sampling_note(d),
       2);
-  fig.height = fields.size() <= 2 ? o.height * 5 / 8 : o.height * 3 / 4;
+  fig.height = fields.size() <= 2   ? o.height * 5 / 8
+               : fields.size() <= 4 ? o.height * 3 / 4
+                                    : o.height;
   output::ColorScale scale;
   scale.map = output::ColorMapKind::cool_warm;
   if (o.error_range_percent && unit == "%") {
@@ -267,7 +269,9 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<in
   }
   for (std::size_t i = 0; i < fields.size(); ++i) {
     for (double& v : fields[i].values) v *= factor;
-    fig.panels.push_back(heat(shown[i], fields[i], quantity, unit, scale, 0));
+    HeatMapPanel panel = heat(shown[i], fields[i], quantity, unit, scale, 0);
+    panel.missing_label = missing;
+    fig.panels.push_back(std::move(panel));
   }
   output::save_figure(fig, path);
   written.push_back(path.string());
@@ -472,13 +476,17 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
                      p / "error_deflection.png", written);
       },
       [&] {
-        error_figure(d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true)},
-                     {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
-                      "(b) f₁ vs its MAC-paired FE mode, without passive chain",
-                      "(c) f₁ vs the lowest FE mode, with passive chain",
-                      "(d) f₁ vs the lowest FE mode, without passive chain"},
-                     "(lumped − FE) / FE", "First-frequency error of the lumped model",
-                     p / "error_frequency.png", written);
+        error_figure(
+            d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true), field::f3_error()},
+            {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
+             "(b) f₁ vs its MAC-paired FE mode, without passive chain",
+             "(c) f₁ vs the lowest FE mode, with passive chain",
+             "(d) f₁ vs the lowest FE mode, without passive chain",
+             "(e) f₃ (platform rotation) vs its MAC-paired FE mode, with passive chain"},
+            "(lumped − FE) / FE",
+            has(d, field::f3_error()) ? "Frequency error of the lumped model (f₁, f₃)"
+                                      : "First-frequency error of the lumped model",
+            p / "error_frequency.png", written, "unreachable or unpaired");
       },
       [&] {
         error_figure(d, o,

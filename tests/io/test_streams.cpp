@@ -163,7 +163,7 @@ TEST(MapStatistics, UncertifiedFeResultsAreCountedNotAveraged) {
   ASSERT_TRUE(good.at(compare::ModelKind::Fe, compare::Variant::Passive).certified);
   compare::PoseRecord bad = ev.record(100, 600);
   bad.at(compare::ModelKind::Fe, compare::Variant::Passive).certified = false;
-  MapStatistics stats(compare::Selection{}, st.fe.modes, st.mech.link[5].length);
+  MapStatistics stats(compare::Selection{}, compare::fe_mode_columns(st), st.mech.link[5].length);
   stats.add(good);
   stats.add(bad);
   const auto j = stats.json();
