@@ -4,7 +4,7 @@
 //   e(n) = q(n) - q_exact ≈ (q(n/2) - q(n)) / (2^p - 1),
 // reported relative to q(n). The order p is the element's (4 for the frequencies of cubic beams
 // with consistent mass, 2 with lumped mass): two meshes cannot measure it, and `converge`
-// checks it (docs/mesh.md, "Discretisation error").
+// checks it (docs/map.md, "The FE's own error on every pose").
 #include <Eigen/Core>
 #include <vector>
 
