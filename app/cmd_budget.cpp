@@ -78,6 +78,15 @@ int run_budget(const io::Config& config, const compare::Settings& settings,
     }
     std::printf("\n");
   }
+  const auto& cert = r.summary["fe_certificate"];
+  const std::size_t bad =
+      cert["not_certified"].get<std::size_t>() + cert["failed"].get<std::size_t>();
+  if (bad > 0) {
+    std::cerr << "stiffmap budget: " << bad
+              << " FE rung results are not certified or failed (*_certified = 0 in budget.csv; "
+                 "summary.json fe_certificate): those numbers are unverified\n";
+    return kExitFailure;
+  }
   return kExitOk;
 }
 

@@ -142,7 +142,7 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
   // Shares of the total change: sums over poses of the log-ratios, which add up step by step.
   nlohmann::json shares = nlohmann::json::object();
   std::vector<std::vector<double>> step_log(2), total_log(2);
-  std::size_t written = 0, lines = 0;
+  std::size_t written = 0, lines = 0, uncertified = 0, failed = 0;
   for (std::size_t iy = 0; iy < ny; ++iy) {
     if (!done[iy]) continue;  // an interrupt cut the grid: the lines finished are written
     ++lines;
@@ -150,6 +150,12 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
       const std::size_t k = iy * nx + ix;
       const BudgetRecord& b = records[k];
       const bool reachable = b.reason == mechanism::Reason::Reachable;
+      if (reachable)
+        for (const auto& rung : b.rungs)
+          for (const auto& r : rung) {
+            uncertified += r.computed && !r.certified;
+            failed += !r.computed && !r.error.empty();
+          }
       csv += io::format_double(b.x_mm) + "," + io::format_double(b.y_mm) + "," +
              (reachable ? "1" : "0") + "," + std::string(mechanism::to_key(b.reason));
       for (const auto& c : values) {
@@ -220,6 +226,7 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
   summary["grid"] = io::grid_json(o.grid, o.grid_spec);
   summary["configuration_toml"] = config.to_toml();
   summary["steps"] = steps;
+  summary["fe_certificate"] = {{"not_certified", uncertified}, {"failed", failed}};
   summary["share_of_total"] = shares;
   summary["environment"] = io::environment(threads);
   summary["run"] = {{"seconds", out.seconds}, {"poses_written", written}};
