@@ -9,8 +9,8 @@
 namespace stiffmap::app {
 namespace {
 
-std::vector<compare::Rung> parse_steps(const std::string& text) {
-  if (text.empty()) return compare::default_ladder();
+std::vector<compare::Rung> parse_steps(const std::string& text, const compare::Settings& s) {
+  if (text.empty()) return compare::ladder_of(s);  // budget.steps
   std::vector<compare::Rung> out;
   std::size_t a = 0;
   while (a <= text.size()) {
@@ -37,7 +37,7 @@ int run_budget(const io::Config& config, const compare::Settings& settings,
   jobs::BudgetOptions o;
   try {
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
-    o.ladder = parse_steps(args.steps);
+    o.ladder = parse_steps(args.steps, settings);
     (void)jobs::threads_for(args.threads);
     if (o.ladder.size() < 2)
       throw std::invalid_argument("--steps " + args.steps + ": give two rungs at least");

@@ -16,7 +16,9 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
   compare::Evaluator evaluator(settings, compare::Selection{});
   const compare::PoseRecord r = evaluator.record(args.x_mm, args.y_mm);
   std::optional<compare::BudgetRecord> budget;
-  if (args.budget) budget = compare::BudgetEvaluator(settings).record(args.x_mm, args.y_mm);
+  if (args.budget)
+    budget = compare::BudgetEvaluator(settings, compare::ladder_of(settings))
+                 .record(args.x_mm, args.y_mm);
   if (args.json) {
     auto j = io::point_json(settings, r);
     if (budget) j["budget"] = io::budget_json(*budget);

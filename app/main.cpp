@@ -139,8 +139,8 @@ int main(int argc, char** argv) {
   budget_cmd->add_option("--step", budget.step_mm, "grid step in mm")->capture_default_str();
   budget_cmd->add_option("--grid", budget.grid, "NXxNY grid points instead of --step");
   budget_cmd->add_option("--steps", budget.steps,
-                         "the rungs in order, comma-separated (default lumped_paper, "
-                         "lumped_consistent, guyan, fe, fe_cursor, fe_platform, fe_shear)");
+                         "the rungs in order, comma-separated (default: the key budget.steps, "
+                         "lumped_paper,lumped_consistent,guyan,fe,fe_cursor,fe_platform,fe_shear)");
   budget_cmd->add_option("--out", budget.out, "output folder")->capture_default_str();
   budget_cmd->add_option("--threads", budget.threads, "worker threads (0 = all cores)")
       ->capture_default_str();

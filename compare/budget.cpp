@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 
 #include "compare/pairing.hpp"
 #include "lumped/model.hpp"
@@ -62,6 +63,18 @@ bool rung_of(const std::string& key, Rung& out) {
 std::vector<Rung> default_ladder() {
   return {Rung::LumpedPaper, Rung::LumpedConsistent, Rung::Guyan,  Rung::Fe,
           Rung::FeCursor,    Rung::FePlatform,       Rung::FeShear};
+}
+
+std::vector<Rung> ladder_of(const Settings& s) {
+  if (s.budget_steps.empty()) return default_ladder();
+  std::vector<Rung> out;
+  for (const auto& key : s.budget_steps) {
+    Rung r;
+    if (!rung_of(key, r))
+      throw std::invalid_argument("budget.steps: \"" + key + "\" is not a rung");
+    out.push_back(r);
+  }
+  return out;
 }
 
 struct BudgetEvaluator::Impl {

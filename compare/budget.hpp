@@ -32,6 +32,9 @@ const char* rung_key(Rung r);  // the stable identifiers above
 // Parses a key; false when it is none of them.
 bool rung_of(const std::string& key, Rung& out);
 std::vector<Rung> default_ladder();
+// Settings::budget_steps (budget.steps) as rungs; the default ladder when empty. Throws
+// std::invalid_argument for an unknown key.
+std::vector<Rung> ladder_of(const Settings& settings);
 
 struct RungResult {
   bool computed = false;

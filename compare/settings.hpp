@@ -1,4 +1,7 @@
 #pragma once
+#include <string>
+#include <vector>
+
 #include "lumped/options.hpp"
 #include "mechanism/params.hpp"
 #include "mesh/options.hpp"
@@ -18,6 +21,9 @@ struct Settings {
   // fe.modes = "auto" (the configuration's default, io::Config); false (a Settings built in code,
   // or fe.modes = an integer): fe.modes modes everywhere.
   bool fe_modes_auto = false;
+  // budget.steps: the error budget's rungs in order, by their keys (compare/budget.hpp); empty:
+  // the default ladder.
+  std::vector<std::string> budget_steps;
 };
 
 // The most FE modes a pose can have, i.e. map.csv's columns per FE mode: fe.modes_max under

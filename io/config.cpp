@@ -34,6 +34,7 @@ enum class Check {
   Count,        // integer >= 1
   CountOrAuto,  // integer >= 1, or the string "auto"
   Choice,       // one of `choices`
+  List,         // comma-separated, two or more of `choices`, each once
 };
 
 // Counts (elements, modes) above this are typing mistakes, and would overflow an int.
@@ -48,6 +49,20 @@ struct KeyDef {
   std::vector<std::string> choices{};
   std::int64_t max_count = kMaxCount;  // Check::Count
 };
+
+// "a, b,c" -> {"a", "b", "c"}
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t a = 0;
+  while (a <= text.size()) {
+    const std::size_t b = std::min(text.find(',', a), text.size());
+    std::string item = text.substr(a, b - a);
+    const auto f = item.find_first_not_of(" \t"), l = item.find_last_not_of(" \t");
+    out.push_back(f == std::string::npos ? std::string() : item.substr(f, l - f + 1));
+    a = b + 1;
+  }
+  return out;
+}
 
 double as_number(const Value& v) {
   if (auto d = std::get_if<double>(&v)) return *d;
@@ -186,6 +201,15 @@ std::vector<KeyDef> make_registry() {
         "with fe.modes = \"auto\": the most FE modes a pose computes (map.csv's columns per mode; "
         "fe_*_modes_below says where the count was above)",
         kMaxCount, [](Settings& s, std::int64_t v) { s.fe.modes_max = static_cast<int>(v); });
+  r.push_back(
+      {"budget.steps",
+       Value{std::string("lumped_paper,lumped_consistent,guyan,fe,fe_cursor,fe_platform,fe_shear")},
+       "the error budget's rungs in order (stiffmap budget, point --budget; each FE rung "
+       "relaxes its assumption on top of those above it)",
+       Check::List,
+       [](Settings& s, const Value& v) { s.budget_steps = split_list(std::get<std::string>(v)); },
+       {"lumped_paper", "lumped_consistent", "guyan", "fe", "fe_cursor", "fe_platform",
+        "fe_shear"}});
   return r;
 }
 
@@ -234,6 +258,7 @@ const char* type_name(const KeyDef& d) {
     case Check::CountOrAuto:
       return "an integer >= 1 or \"auto\"";
     case Check::Choice:
+    case Check::List:
       return "a string";
     default:
       return "a number";
@@ -263,6 +288,12 @@ std::string allowed(const KeyDef& d) {
       for (const auto& c : d.choices) s += " \"" + c + "\"";
       return s;
     }
+    case Check::List: {
+      std::string s = "two or more of";
+      for (const auto& c : d.choices) s += " " + c;
+      s += ", comma-separated, each once";
+      return s;
+    }
   }
   return "";
 }
@@ -287,6 +318,18 @@ void check_value(const std::string& source, const KeyDef& d, const Value& v) {
     const auto& s = std::get<std::string>(v);
     if (std::find(d.choices.begin(), d.choices.end(), s) == d.choices.end())
       reject(source, d, given);
+    return;
+  }
+  if (d.check == Check::List) {
+    const auto items = split_list(std::get<std::string>(v));
+    std::vector<std::string> seen;
+    for (const auto& item : items) {
+      if (std::find(d.choices.begin(), d.choices.end(), item) == d.choices.end() ||
+          std::find(seen.begin(), seen.end(), item) != seen.end())
+        reject(source, d, given);
+      seen.push_back(item);
+    }
+    if (seen.size() < 2) reject(source, d, given);
     return;
   }
   const double x = as_number(v);
@@ -335,8 +378,8 @@ void check_value(const std::string& source, const KeyDef& d, const Value& v) {
 }
 
 Value from_toml(const std::string& source, const KeyDef& d, const toml::node& node) {
-  const bool wants_number =
-      d.check != Check::Count && d.check != Check::CountOrAuto && d.check != Check::Choice;
+  const bool wants_number = d.check != Check::Count && d.check != Check::CountOrAuto &&
+                            d.check != Check::Choice && d.check != Check::List;
   std::ostringstream shown;
   node.visit([&](const auto& n) {
     if constexpr (toml::is_table<decltype(n)> || toml::is_array<decltype(n)>)
@@ -370,7 +413,7 @@ Value from_text(const std::string& source, const KeyDef& d, std::string text) {
       t = t.substr(1, t.size() - 2);
     return t;
   };
-  if (d.check == Check::Choice) return unquoted(text);
+  if (d.check == Check::Choice || d.check == Check::List) return unquoted(text);
   if (d.check == Check::CountOrAuto && unquoted(text) == "auto") return std::string("auto");
   if (d.check == Check::Count || d.check == Check::CountOrAuto) {
     std::int64_t i = 0;

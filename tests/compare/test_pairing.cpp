@@ -165,7 +165,8 @@ TEST(Pairing, LumpedF1AndF2ArePairedEverywhereInTheDefaultWorkspace) {
 // same pose: its FE pairing equals the one computed here from separately solved models, and the
 // FE only selection (which still needs the lumped modes for the pairing) agrees with both models.
 TEST(Pairing, EvaluatorPairsLikeTheModelsDo) {
-  const Settings settings{mechanism::table1(), {}, {}};
+  Settings settings;
+  settings.mech = mechanism::table1();
   Evaluator both(settings, {});
   Selection fe_only;
   fe_only.lumped = false;
@@ -211,7 +212,8 @@ TEST(Pairing, EvaluatorPairsLikeTheModelsDo) {
 // mode), one lumped mode's participations sum to about 1, and the consistent reading's three modes
 // pair one to one within 3 %: the +47 % left is the paper reading's, near this singularity.
 TEST(Pairing, NearTheCrankSingularityLumpedF1PairsWithTheGlobalLowestFeMode) {
-  Settings settings{mechanism::table1(), {}, {}};
+  Settings settings;
+  settings.mech = mechanism::table1();
   settings.fe_modes_auto = true;
   Evaluator ev(settings, {});
   Settings consistent = settings;
@@ -282,7 +284,8 @@ TEST(Pairing, APairBelowTheMacThresholdIsUnpaired) {
 // paired with lumped f3; without the chain 2 below 1.3 x 44 Hz, so 3. A cap below the count keeps
 // the cap's modes and says so in modes_below.
 TEST(Pairing, AutoModesPairEveryLumpedMode) {
-  Settings settings{mechanism::table1(), {}, {}};
+  Settings settings;
+  settings.mech = mechanism::table1();
   settings.fe_modes_auto = true;
   Evaluator ev(settings, {});
   const PoseRecord p = ev.record(0, 550);

@@ -271,3 +271,23 @@ TEST(Config, MeshesAboveTheElementLimitAreRefused) {
   ok.set("fe.element_length_mm", "0.5");
   EXPECT_NO_THROW((void)settings(ok));
 }
+
+TEST(Config, BudgetStepsIsAListOfRungsEachOnce) {
+  Config c = Config::defaults();
+  EXPECT_EQ(settings(c).budget_steps.size(), 7u);
+  c.set("budget.steps", "lumped_paper, fe_shear");
+  EXPECT_EQ(settings(c).budget_steps, (std::vector<std::string>{"lumped_paper", "fe_shear"}));
+  Config back = Config::defaults();
+  back.load_string(c.to_toml());
+  EXPECT_EQ(back, c);
+  for (const std::string bad : {"fe", "fe,fe", "fe,bogus", ""}) {
+    Config d = Config::defaults();
+    try {
+      d.set("budget.steps", bad);
+      ADD_FAILURE() << "accepted budget.steps = " << bad;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("budget.steps"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("each once"), std::string::npos) << e.what();
+    }
+  }
+}
