@@ -26,7 +26,7 @@ bool ends_with(const std::string& s, const std::string& t) {
 bool is_timing(const std::string& name) {
   return name == "environment" || name == "run" || name == "timing_us" || name == "seconds" ||
          name == "repeats" || ends_with(name, "_us") || ends_with(name, "_us_median") ||
-         ends_with(name, "_repeats") || name == "timings_csv_bytes";
+         ends_with(name, "_repeats") || ends_with(name, "_ns") || name == "timings_csv_bytes";
 }
 
 std::string slurp(const fs::path& p) {
