@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "app/commands.hpp"
+#include "io/columns.hpp"
 #include "jobs/budget.hpp"
 #include "jobs/runner.hpp"
 
@@ -41,25 +42,37 @@ int run_budget(const io::Config& config, const compare::Settings& settings,
     (void)jobs::threads_for(args.threads);
     if (o.ladder.size() < 2)
       throw std::invalid_argument("--steps " + args.steps + ": give two rungs at least");
+    if (!(args.checkpoint_s >= 0.01 && args.checkpoint_s <= 3600))
+      throw std::invalid_argument("--checkpoint " + std::to_string(args.checkpoint_s) +
+                                  ": seconds between checkpoints, from 0.01 to 3600");
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap budget: error: " << e.what() << "\n";
     return kExitBadInput;
   }
-  o.grid_spec = "--region " + args.region +
-                (args.grid.empty() ? " --step " + std::to_string(args.step_mm) + " mm"
-                                   : " --grid " + args.grid);
+  o.grid_spec = compare::grid_spec(args.region, args.step_mm, args.grid);
   o.threads = args.threads;
   o.out_dir = args.out;
+  o.resume = args.resume;
+  o.figures = !args.no_figures;
+  o.checkpoint_seconds = args.checkpoint_s;
   jobs::BudgetOutcome r;
   try {
     r = jobs::run_budget(config, settings, o);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap budget: error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const io::ReadError& e) {
+    std::cerr << "stiffmap budget: error: " << e.what() << "\n";
+    return kExitBadInput;
   }
+  if (!r.recovered.empty())
+    std::cerr << "stiffmap budget: --resume: dropped what a crash left unfinished after the last "
+                 "checkpoint ("
+              << r.recovered << "); those poses were computed again\n";
   if (!r.complete) {
     std::cerr << "stiffmap budget: interrupted: " << r.poses_written << " of " << r.poses
-              << " poses written to " << args.out << "\n";
+              << " poses written to " << args.out
+              << "; continue with `stiffmap budget --resume` and the same options\n";
     return kExitInterrupted;
   }
   std::printf("stiffmap budget: %zu poses in %.1f s; results in %s/\n", r.poses, r.seconds,

@@ -62,9 +62,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
     return kExitBadInput;
   }
-  o.grid_spec = "--region " + args.region +
-                (args.grid.empty() ? " --step " + std::to_string(args.step_mm) + " mm"
-                                   : " --grid " + args.grid);
+  o.grid_spec = compare::grid_spec(args.region, args.step_mm, args.grid);
   o.threads = args.threads;
   o.out_dir = args.out;
   o.resume = args.resume;

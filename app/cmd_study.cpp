@@ -25,9 +25,7 @@ int run_study(const io::Config& config, const compare::Settings&, const StudyArg
     std::cerr << "stiffmap study: error: " << e.what() << "\n";
     return kExitBadInput;
   }
-  o.grid_spec = "--region " + args.region +
-                (args.grid.empty() ? " --step " + io::format_double(args.step_mm) + " mm"
-                                   : " --grid " + args.grid);
+  o.grid_spec = compare::grid_spec(args.region, args.step_mm, args.grid);
   o.threads = args.threads;
   o.out_dir = args.out;
   jobs::StudyOutcome r;

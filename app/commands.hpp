@@ -40,6 +40,9 @@ struct BudgetArgs {
   std::string steps;  // rung keys, comma-separated; empty: the default ladder
   std::string out = "results/budget";
   int threads = 0;
+  bool resume = false;
+  bool no_figures = false;
+  double checkpoint_s = 2;
 };
 
 struct RenderArgs {

@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
   auto* budget_cmd = cli.add_subcommand(
       "budget",
       "the error budget: the ladder of models from the paper's lumped model to the full FE, one "
-      "assumption a rung, over a grid: budget.csv, summary.json");
+      "assumption a rung, over a grid: budget.csv, summary.json, budget.png, budget_maps.png");
   budget_cmd->add_option("--region", budget.region, "rectangle, XMIN:XMAX,YMIN:YMAX in mm")
       ->capture_default_str();
   budget_cmd->add_option("--step", budget.step_mm, "grid step in mm")->capture_default_str();
@@ -144,6 +144,14 @@ int main(int argc, char** argv) {
   budget_cmd->add_option("--out", budget.out, "output folder")->capture_default_str();
   budget_cmd->add_option("--threads", budget.threads, "worker threads (0 = all cores)")
       ->capture_default_str();
+  budget_cmd->add_flag("--resume", budget.resume,
+                       "continue an interrupted or killed budget in --out (same options)");
+  budget_cmd
+      ->add_option("--checkpoint", budget.checkpoint_s,
+                   "seconds between checkpoints (budget.csv synced to disk, summary.json "
+                   "updated): what a kill or a power loss can cost, at most")
+      ->capture_default_str();
+  budget_cmd->add_flag("--no-figures", budget.no_figures, "write budget.csv and summary.json only");
   app::ConvergeArgs converge;
   auto* converge_cmd = cli.add_subcommand(
       "converge",

@@ -77,6 +77,26 @@ std::vector<Rung> ladder_of(const Settings& s) {
   return out;
 }
 
+std::vector<std::string> budget_quantities(Variant v) {
+  if (v == Variant::Passive) return {"f1", "f2", "f3", "dy", "ctt"};
+  return {"f1", "f2", "dy"};
+}
+
+double budget_quantity(const RungResult& r, const std::string& q) {
+  if (!r.computed) return kNaN;
+  if (q == "dy") return r.deflection(1);
+  if (q == "ctt") return r.compliance(2, 2);
+  const std::size_t i = static_cast<std::size_t>(q[1] - '1');
+  return i < r.frequencies_hz.size() ? r.frequencies_hz[i] : kNaN;
+}
+
+double budget_delta(const BudgetRecord& b, std::size_t k, Variant v, const std::string& q) {
+  const int vi = static_cast<int>(v);
+  if (k == 0 || k >= b.rungs.size()) return kNaN;
+  const double a = budget_quantity(b.rungs[k - 1][vi], q), z = budget_quantity(b.rungs[k][vi], q);
+  return (z - a) / std::abs(a);
+}
+
 struct BudgetEvaluator::Impl {
   Impl(const Settings& s, std::vector<Rung> l)
       : settings(s),

@@ -57,6 +57,14 @@ struct BudgetRecord {
   std::vector<std::array<RungResult, 2>> rungs;  // [rung in ladder order][variant]
 };
 
+// The quantities a step's change is reported for: f1, f2[, f3], dy[, ctt] ("ctt" is C_thetatheta).
+std::vector<std::string> budget_quantities(mechanism::Variant v);
+// Quantity q of a rung's result (Hz, m, rad/(N m)); NaN where the rung has none.
+double budget_quantity(const RungResult& r, const std::string& q);
+// Step k's change of q: (rung k - rung k-1) / |rung k-1|; NaN where either is missing.
+double budget_delta(const BudgetRecord& b, std::size_t k, mechanism::Variant v,
+                    const std::string& q);
+
 // Per thread, like Evaluator: the models of every rung and their preallocated data.
 class BudgetEvaluator {
  public:

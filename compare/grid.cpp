@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace stiffmap::compare {
@@ -101,6 +102,21 @@ Grid make_grid(const std::string& region, double step_mm, const std::string& gri
   g.x_mm = linspace(x0, x1, nx);
   g.y_mm = linspace(y0, y1, ny);
   return g;
+}
+
+}  // namespace stiffmap::compare
+
+namespace stiffmap::compare {
+
+std::string grid_spec(const std::string& region, double step_mm, const std::string& grid) {
+  if (!grid.empty()) return "--region " + region + " --grid " + grid;
+  char step[32];
+  // The shortest of the digits that read back to the same step.
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(step, sizeof step, "%.*g", digits, step_mm);
+    if (std::strtod(step, nullptr) == step_mm) break;
+  }
+  return "--region " + region + " --step " + step + " mm";
 }
 
 }  // namespace stiffmap::compare

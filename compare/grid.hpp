@@ -17,5 +17,7 @@ struct Grid {
 // region "XMIN:XMAX,YMIN:YMAX" (mm); grid "NXxNY" overrides step_mm when not empty.
 // Throws std::invalid_argument with a message naming the option and the fix.
 Grid make_grid(const std::string& region, double step_mm, const std::string& grid);
+// The options that made the grid, as summary.json records them ("--region … --step 25 mm").
+std::string grid_spec(const std::string& region, double step_mm, const std::string& grid);
 
 }  // namespace stiffmap::compare

@@ -5,6 +5,7 @@
 
 #include "compare/errors.hpp"
 #include "compare/parts.hpp"
+#include "io/column_io.hpp"
 #include "io/csv.hpp"
 #include "mechanism/reason.hpp"
 
@@ -295,36 +296,6 @@ void read_note(PoseRecord& p, const std::string& note) {
   }
 }
 
-template <class Record>
-std::string cell_text(const Column<Record>& c, const Record& r) {
-  return c.text ? c.text(r) : format_double(c.get(r));
-}
-
-template <class Record>
-void read_cells(const std::vector<Column<Record>>& cols, const std::vector<std::string>& cells,
-                std::size_t first, Record& r, const std::string& file, std::size_t line) {
-  for (std::size_t k = 0; k < cols.size(); ++k) {
-    const Column<Record>& c = cols[k];
-    const std::string& cell = cells[first + k];
-    if (c.kind == ColumnKind::Text) {
-      c.set_text(r, cell);
-    } else if (c.set) {
-      const double v = parse_double(cell);
-      if (std::isnan(v) && !cell.empty())
-        throw ReadError(file + " line " + std::to_string(line) + ", column " + c.name + ": \"" +
-                        cell + "\" is not a number");
-      c.set(r, v);
-    }
-  }
-}
-
-void check_cells(const std::string& file, std::size_t line, std::size_t got, std::size_t want) {
-  if (got != want)
-    throw ReadError(file + " line " + std::to_string(line) + " has " + std::to_string(got) +
-                    " cells where the header has " + std::to_string(want) +
-                    ": the file was cut or edited");
-}
-
 }  // namespace
 
 MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : selection_(s) {
@@ -377,14 +348,7 @@ std::vector<std::string> MapTable::names() const {
 
 std::string MapTable::header() const { return csv_header(names()); }
 
-std::string MapTable::row(const PoseRecord& p) const {
-  std::string row;
-  for (std::size_t k = 0; k < columns_.size(); ++k) {
-    if (k) row += ',';
-    row += cell_text(columns_[k], p);
-  }
-  return row;
-}
+std::string MapTable::row(const PoseRecord& p) const { return row_text(columns_, p); }
 
 PoseRecord MapTable::read(const std::vector<std::string>& cells, const std::string& file,
                           std::size_t line) const {
@@ -406,15 +370,7 @@ PoseRecord MapTable::read(const std::vector<std::string>& cells, const std::stri
       for (auto* f : {&res.frequencies_hz, &res.platform_share})
         while (!f->empty() && std::isnan(f->back())) f->pop_back();
     }
-  for (std::size_t k = 0; k < columns_.size(); ++k) {
-    const auto& c = columns_[k];
-    if (c.kind != ColumnKind::Derived && c.kind != ColumnKind::Error) continue;
-    const std::string want = cell_text(c, r);
-    if (want != cells[k])
-      throw ReadError(file + " line " + std::to_string(line) + ", column " + c.name +
-                      ": the file says \"" + cells[k] + "\" where its other columns give \"" +
-                      want + "\": the file was edited or damaged");
-  }
+  check_derived(columns_, cells, r, file, line);
   return r;
 }
 

@@ -8,10 +8,15 @@
 #include <stdexcept>
 
 #include "compare/stats.hpp"
-#include "io/csv.hpp"
+#include "io/append_file.hpp"
+#include "io/budget_folder.hpp"
+#include "io/budget_table.hpp"
 #include "io/files.hpp"
 #include "io/summary.hpp"
+#include "jobs/ordered_lines.hpp"
+#include "jobs/progress.hpp"
 #include "jobs/runner.hpp"
+#include "plots/budget_figures.hpp"
 
 namespace stiffmap::jobs {
 namespace {
@@ -19,85 +24,102 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using compare::BudgetRecord;
-using compare::RungResult;
 using mechanism::Variant;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// Quantity q of a rung's result, NaN where it does not exist.
-double quantity(const RungResult& r, const std::string& q) {
-  if (!r.computed) return kNaN;
-  if (q == "dy") return r.deflection(1);
-  if (q == "ctt") return r.compliance(2, 2);
-  const std::size_t i = static_cast<std::size_t>(q[1] - '1');
-  return i < r.frequencies_hz.size() ? r.frequencies_hz[i] : kNaN;
-}
-
-struct Column {
-  std::string name;
-  std::function<double(const BudgetRecord&)> get;
-};
-
-std::vector<Column> value_columns(const std::vector<compare::Rung>& ladder) {
-  std::vector<Column> c;
-  for (Variant v : compare::kVariants) {
-    const int vi = static_cast<int>(v), n = compare::pose_dofs(v);
-    for (std::size_t k = 0; k < ladder.size(); ++k) {
-      const std::string p =
-          std::string(compare::rung_key(ladder[k])) + "_" + compare::name(v) + "_";
-      const auto R = [k, vi](const BudgetRecord& b) -> const RungResult& { return b.rungs[k][vi]; };
-      const auto ok = [R](const BudgetRecord& b, double x) { return R(b).computed ? x : kNaN; };
-      const char* d[3] = {"dx_m", "dy_m", "dtheta_rad"};
-      for (int i = 0; i < n; ++i)
-        c.push_back({p + d[i], [=](const BudgetRecord& b) { return ok(b, R(b).deflection(i)); }});
-      const char* cn[3][3] = {{"cxx_m_per_N", "cxy_m_per_N", "cxt_per_N"},
-                              {"", "cyy_m_per_N", "cyt_per_N"},
-                              {"", "", "ctt_rad_per_Nm"}};
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i <= j; ++i)
-          c.push_back(
-              {p + cn[i][j], [=](const BudgetRecord& b) { return ok(b, R(b).compliance(i, j)); }});
-      for (int i = 0; i < n; ++i)
-        c.push_back({p + "f" + std::to_string(i + 1) + "_hz", [=](const BudgetRecord& b) {
-                       const auto& f = R(b).frequencies_hz;
-                       return R(b).computed && i < static_cast<int>(f.size()) ? f[i] : kNaN;
-                     }});
-      if (ladder[k] != compare::Rung::LumpedPaper && ladder[k] != compare::Rung::LumpedConsistent)
-        c.push_back({p + "certified", [=](const BudgetRecord& b) {
-                       return R(b).computed ? (R(b).certified ? 1.0 : 0.0) : kNaN;
-                     }});
-    }
-  }
-  return c;
-}
-
-// delta_{step}_{variant}_{quantity}_rel: rung k against rung k - 1.
-std::vector<Column> delta_columns(const std::vector<compare::Rung>& ladder) {
-  std::vector<Column> c;
-  for (Variant v : compare::kVariants) {
-    const int vi = static_cast<int>(v);
-    for (std::size_t k = 1; k < ladder.size(); ++k)
-      for (const auto& q : budget_quantities(v))
-        c.push_back({std::string("delta_") + compare::rung_key(ladder[k]) + "_" + compare::name(v) +
-                         "_" + q + "_rel",
-                     [=](const BudgetRecord& b) {
-                       const double a = quantity(b.rungs[k - 1][vi], q),
-                                    z = quantity(b.rungs[k][vi], q);
-                       return (z - a) / std::abs(a);
-                     }});
-  }
-  return c;
-}
 
 struct Worker {
   compare::BudgetEvaluator evaluator;
 };
 
-}  // namespace
+struct Line {
+  std::vector<BudgetRecord> poses;
+  std::string csv;
+};
 
-std::vector<std::string> budget_quantities(Variant v) {
-  if (v == Variant::Passive) return {"f1", "f2", "f3", "dy", "ctt"};
-  return {"f1", "f2", "dy"};
+nlohmann::json ladder_json(const std::vector<compare::Rung>& ladder) {
+  nlohmann::json j = nlohmann::json::array();
+  for (auto r : ladder) j.push_back(compare::rung_key(r));
+  return j;
 }
+
+// Per delta column: max/mean/RMS and where; per variant and quantity: each step's share of the
+// total change, from sums over poses of the log-ratios (which add up step by step).
+void add_statistics(nlohmann::json& summary, const io::BudgetTable& table,
+                    const std::vector<BudgetRecord>& records, std::size_t poses,
+                    const std::vector<compare::Rung>& ladder) {
+  nlohmann::json steps = nlohmann::json::object();
+  for (const auto& c : table.columns()) {
+    if (c.kind != io::ColumnKind::Error) continue;
+    compare::Accumulator acc;
+    std::array<double, 2> where{kNaN, kNaN};
+    for (std::size_t k = 0; k < poses; ++k) {
+      const BudgetRecord& b = records[k];
+      if (b.reason != mechanism::Reason::Reachable) continue;
+      acc.add(c.get(b), k);
+      if (acc.count && acc.max_at == k) where = {b.x_mm, b.y_mm};
+    }
+    nlohmann::json j = {{"count", acc.count}};
+    if (acc.count) {
+      j["max_abs"] = acc.max_abs;
+      j["max_signed"] = acc.max_signed;
+      j["max_at_mm"] = {where[0], where[1]};
+      j["mean"] = acc.mean();
+      j["rms"] = acc.rms();
+    }
+    steps[c.name] = j;
+  }
+  nlohmann::json shares = nlohmann::json::object();
+  for (Variant v : compare::kVariants) {
+    const int vi = static_cast<int>(v);
+    for (const auto& q : compare::budget_quantities(v)) {
+      std::vector<double> sum(ladder.size(), 0.0);
+      double total = 0;
+      std::size_t n = 0;
+      for (std::size_t k = 0; k < poses; ++k) {
+        if (records[k].reason != mechanism::Reason::Reachable) continue;
+        std::vector<double> x(ladder.size());
+        bool all = true;
+        for (std::size_t r = 0; r < ladder.size(); ++r) {
+          x[r] = compare::budget_quantity(records[k].rungs[r][vi], q);
+          all = all && std::isfinite(x[r]) && x[r] != 0;
+        }
+        if (!all) continue;
+        ++n;
+        for (std::size_t r = 1; r < ladder.size(); ++r)
+          sum[r] += std::log(std::abs(x[r] / x[r - 1]));
+        total += std::log(std::abs(x.back() / x.front()));
+      }
+      nlohmann::json s = {{"poses", n}, {"total_mean_log_ratio", n ? total / n : kNaN}};
+      for (std::size_t r = 1; r < ladder.size(); ++r)
+        s[compare::rung_key(ladder[r])] = io::json_number(total != 0 ? sum[r] / total : kNaN);
+      shares[std::string(compare::name(v)) + "_" + q] = s;
+    }
+  }
+  summary["steps"] = steps;
+  summary["share_of_total"] = shares;
+}
+
+// The earlier run's manifest in `dir`, checked against this run. Throws std::invalid_argument
+// (another run's folder) or io::ReadError.
+io::BudgetManifest resume_manifest(const fs::path& dir, const std::string& config_toml,
+                                   const BudgetOptions& o) {
+  if (!fs::exists(dir / "summary.json"))
+    throw std::invalid_argument("--resume: " + (dir / "summary.json").string() +
+                                " does not exist; run without --resume first");
+  io::BudgetManifest m = io::read_budget_manifest(dir.string());
+  if (m.configuration_toml != config_toml)
+    throw std::invalid_argument("--resume: " + o.out_dir +
+                                " holds results of another configuration; use the same "
+                                "--config/--set, or another --out");
+  if (m.summary.value("grid", nlohmann::json{}) != io::grid_json(o.grid, o.grid_spec) ||
+      m.ladder != o.ladder)
+    throw std::invalid_argument("--resume: " + o.out_dir +
+                                " holds results of another grid or ladder; use the same "
+                                "--region/--step/--grid/--steps, or another --out");
+  return m;
+}
+
+}  // namespace
 
 BudgetOutcome run_budget(const io::Config& config, const compare::Settings& settings,
                          const BudgetOptions& o) {
@@ -107,12 +129,65 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
   std::set<compare::Rung> seen(o.ladder.begin(), o.ladder.end());
   if (seen.size() != o.ladder.size())
     throw std::invalid_argument("--steps: a rung appears twice; give each once");
-  const int threads = threads_for(o.threads);
   const std::size_t nx = o.grid.x_mm.size(), ny = o.grid.y_mm.size();
-  io::make_output_dir(o.out_dir);
+  if (o.figures && (nx < 2 || ny < 2))
+    throw std::invalid_argument("a grid of " + std::to_string(nx) + " x " + std::to_string(ny) +
+                                " poses has no area to draw maps on: give at least 2 points "
+                                "along x and y, or add --no-figures");
+  const int threads = threads_for(o.threads);
+  const fs::path dir(o.out_dir);
+  const fs::path csv_path = dir / "budget.csv", summary_path = dir / "summary.json";
+  const std::string config_toml = config.to_toml();
+  const io::BudgetTable table(o.ladder);
+  InterruptGuard guard;
 
+  BudgetOutcome out;
   std::vector<BudgetRecord> records(o.grid.size());
   std::vector<char> done(ny, 0);
+  std::size_t next_line = 0;
+  const auto absorb = [&](std::size_t iy, std::vector<BudgetRecord>& line) {
+    for (std::size_t ix = 0; ix < nx; ++ix) records[iy * nx + ix] = std::move(line[ix]);
+    done[iy] = 1;
+    next_line = iy + 1;
+  };
+  std::uint64_t keep = 0;
+  if (o.resume) {
+    const io::BudgetManifest m = resume_manifest(dir, config_toml, o);
+    const io::BudgetRowsRead r = io::read_budget_rows(dir.string(), m, true, absorb);
+    keep = r.end_bytes;
+    out.recovered = r.dropped;
+  }
+  io::make_output_dir(o.out_dir);
+
+  const auto manifest = [&](bool complete, std::uint64_t bytes) {
+    nlohmann::json s;
+    s["complete"] = complete;
+    s["ladder"] = ladder_json(o.ladder);
+    s["grid"] = io::grid_json(o.grid, o.grid_spec);
+    s["configuration_toml"] = config_toml;
+    s["checkpoint"] = {{"lines", next_line}, {"budget_csv_bytes", bytes}};
+    return s;
+  };
+  for (const auto& f : plots::budget_figure_files()) fs::remove(dir / f);
+  if (!o.resume) fs::remove(summary_path);
+  io::AppendFile csv(csv_path.string(), !o.resume, keep);
+  if (!o.resume) csv.append(table.header() + "\n");
+  auto last_checkpoint = Clock::now();
+  const auto checkpoint = [&] {
+    csv.sync();
+    io::write_file_atomically(summary_path.string(), manifest(false, csv.size()).dump(2) + "\n");
+    last_checkpoint = Clock::now();
+  };
+  checkpoint();
+
+  OrderedLines<Line> lines(
+      next_line, 2 * static_cast<std::size_t>(threads) + 2, [&](std::size_t iy, Line& l) {
+        csv.append(l.csv);
+        absorb(iy, l.poses);
+        if (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() >=
+            o.checkpoint_seconds)
+          checkpoint();
+      });
   RunOptions ro;
   ro.threads = threads;
   ro.progress = o.progress;
@@ -121,124 +196,60 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
   const RunStats run = run_units<Worker>(
       ny, nx, done, ro, [&] { return Worker{compare::BudgetEvaluator(settings, o.ladder)}; },
       [&](Worker& w, std::size_t iy, StepContext& step) {
+        Line l;
+        l.poses.resize(nx);
         for (std::size_t ix = 0; ix < nx; ++ix) {
           if (!step.proceed()) return false;
-          records[iy * nx + ix] = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy]);
+          BudgetRecord& b = l.poses[ix];
+          b = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy]);
+          l.csv += table.row(b);
+          l.csv += '\n';
+          for (auto& rung : b.rungs)  // what the summary and figures need stays
+            for (auto& r : rung) {
+              r.platform_modes.resize(0, 0);
+              r.all_frequencies_hz.clear();
+            }
           step.stepped();
         }
-        return true;
+        return lines.put(iy, std::move(l), step);
       });
+  lines.drop_pending();
+  std::fill(done.begin() + static_cast<long>(next_line), done.end(), 0);
+  checkpoint();
 
-  const auto values = value_columns(o.ladder), deltas = delta_columns(o.ladder);
-  std::string csv = "x_mm,y_mm,reachable,reason";
-  for (const auto* cols : {&values, &deltas})
-    for (const auto& c : *cols) {
-      csv += ',';
-      csv += c.name;
-    }
-  csv += "\n";
-  std::vector<compare::Accumulator> acc(deltas.size());
-  std::vector<std::array<double, 2>> where(deltas.size());
-  // Shares of the total change: sums over poses of the log-ratios, which add up step by step.
-  nlohmann::json shares = nlohmann::json::object();
-  std::vector<std::vector<double>> step_log(2), total_log(2);
-  std::size_t written = 0, lines = 0, uncertified = 0, failed = 0;
-  for (std::size_t iy = 0; iy < ny; ++iy) {
-    if (!done[iy]) continue;  // an interrupt cut the grid: the lines finished are written
-    ++lines;
-    for (std::size_t ix = 0; ix < nx; ++ix) {
-      const std::size_t k = iy * nx + ix;
-      const BudgetRecord& b = records[k];
-      const bool reachable = b.reason == mechanism::Reason::Reachable;
-      if (reachable)
-        for (const auto& rung : b.rungs)
-          for (const auto& r : rung) {
-            uncertified += r.computed && !r.certified;
-            failed += !r.computed && !r.error.empty();
-          }
-      csv += io::format_double(b.x_mm) + "," + io::format_double(b.y_mm) + "," +
-             (reachable ? "1" : "0") + "," + std::string(mechanism::to_key(b.reason));
-      for (const auto& c : values) {
-        csv += ',';
-        csv += io::format_double(reachable ? c.get(b) : kNaN);
-      }
-      for (std::size_t d = 0; d < deltas.size(); ++d) {
-        const double x = reachable ? deltas[d].get(b) : kNaN;
-        csv += ',';
-        csv += io::format_double(x);
-        acc[d].add(x, written);
-        if (acc[d].count && acc[d].max_at == written) where[d] = {b.x_mm, b.y_mm};
-      }
-      csv += "\n";
-      ++written;
-    }
-  }
-  nlohmann::json steps = nlohmann::json::object();
-  for (std::size_t d = 0; d < deltas.size(); ++d) {
-    nlohmann::json j = {{"count", acc[d].count}};
-    if (acc[d].count) {
-      j["max_abs"] = acc[d].max_abs;
-      j["max_signed"] = acc[d].max_signed;
-      j["max_at_mm"] = {where[d][0], where[d][1]};
-      j["mean"] = acc[d].mean();
-      j["rms"] = acc[d].rms();
-    }
-    steps[deltas[d].name] = j;
-  }
-  for (Variant v : compare::kVariants) {
-    const int vi = static_cast<int>(v);
-    for (const auto& q : budget_quantities(v)) {
-      std::vector<double> sum(o.ladder.size(), 0.0);
-      double total = 0;
-      std::size_t poses = 0;
-      for (std::size_t k = 0; k < records.size(); ++k) {
-        if (!done[k / nx] || records[k].reason != mechanism::Reason::Reachable) continue;
-        std::vector<double> x(o.ladder.size());
-        bool all = true;
-        for (std::size_t r = 0; r < o.ladder.size(); ++r) {
-          x[r] = quantity(records[k].rungs[r][vi], q);
-          all = all && std::isfinite(x[r]) && x[r] != 0;
+  const std::size_t poses = next_line * nx;
+  std::size_t uncertified = 0, failed = 0;
+  for (std::size_t k = 0; k < poses; ++k)
+    if (records[k].reason == mechanism::Reason::Reachable)
+      for (const auto& rung : records[k].rungs)
+        for (const auto& r : rung) {
+          uncertified += r.computed && !r.certified;
+          failed += !r.computed && !r.error.empty();
         }
-        if (!all) continue;
-        ++poses;
-        for (std::size_t r = 1; r < o.ladder.size(); ++r)
-          sum[r] += std::log(std::abs(x[r] / x[r - 1]));
-        total += std::log(std::abs(x.back() / x.front()));
-      }
-      nlohmann::json s = {{"poses", poses}, {"total_mean_log_ratio", poses ? total / poses : kNaN}};
-      for (std::size_t r = 1; r < o.ladder.size(); ++r)
-        s[compare::rung_key(o.ladder[r])] = io::json_number(total != 0 ? sum[r] / total : kNaN);
-      shares[std::string(compare::name(v)) + "_" + q] = s;
-    }
-  }
-
-  BudgetOutcome out;
   out.poses = o.grid.size();
-  out.poses_written = written;
-  out.complete = lines == ny;
+  out.poses_written = poses;
+  out.poses_computed = run.steps;
+  out.complete = next_line == ny;
   out.interrupted = run.interrupted;
-  out.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  nlohmann::json summary;
-  summary["complete"] = out.complete;
-  nlohmann::json ladder = nlohmann::json::array();
-  for (auto r : o.ladder) ladder.push_back(compare::rung_key(r));
-  summary["ladder"] = ladder;
-  summary["grid"] = io::grid_json(o.grid, o.grid_spec);
-  summary["configuration_toml"] = config.to_toml();
-  summary["steps"] = steps;
+  nlohmann::json summary = manifest(out.complete, csv.size());
+  add_statistics(summary, table, records, poses, o.ladder);
   summary["fe_certificate"] = {{"not_certified", uncertified}, {"failed", failed}};
-  summary["share_of_total"] = shares;
   summary["environment"] = io::environment(threads);
-  summary["run"] = {{"seconds", out.seconds}, {"poses_written", written}};
+  out.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  summary["run"] = {
+      {"seconds", out.seconds}, {"poses_computed", out.poses_computed}, {"poses_written", poses}};
   summary["units"] = {
       {"delta_*_rel", "(rung - rung before) / |rung before|, per pose"},
       {"share_of_total",
        "per variant and quantity: sum over poses of ln(rung / rung before) over the sum of "
        "ln(last rung / first rung), over the poses where every rung has the quantity; the "
        "shares of the steps add up to 1"}};
-  const fs::path dir(o.out_dir);
-  io::write_file_atomically((dir / "budget.csv").string(), csv);
-  io::write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
+  io::write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
+  if (out.complete && o.figures) {
+    plots::BudgetFigureOptions fo;
+    fo.stop = [] { return InterruptGuard::requested(); };
+    out.figures = plots::write_budget_figures(dir.string(), o.grid, o.ladder, records, fo);
+  }
   out.summary = std::move(summary);
   return out;
 }

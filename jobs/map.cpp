@@ -2,10 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <condition_variable>
 #include <filesystem>
-#include <map>
-#include <mutex>
 #include <stdexcept>
 
 #include "compare/parts.hpp"
@@ -15,6 +12,7 @@
 #include "io/files.hpp"
 #include "io/map_folder.hpp"
 #include "io/summary.hpp"
+#include "jobs/ordered_lines.hpp"
 #include "jobs/progress.hpp"
 #include "jobs/runner.hpp"
 #include "plots/map_figures.hpp"
@@ -153,28 +151,19 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   };
   checkpoint();
 
-  // Lines finish out of order on several threads; they are written in grid order, so the files
-  // are the same whatever the thread count, and a prefix of whole lines survives any stop.
-  std::mutex mutex;
-  std::condition_variable line_written;
-  std::map<std::size_t, Line> pending;
-  const std::size_t max_pending = 2 * static_cast<std::size_t>(threads) + 2;
-  const auto write_ready = [&] {
-    while (!pending.empty() && pending.begin()->first == next_line) {
-      Line& l = pending.begin()->second;
-      map_file.append(l.csv);
-      timing_file.append(l.timing_csv);
-      if (l.centre_shape) {
-        if (fields) fields->centre_shape = l.centre_shape;
-        map.centre_shape = std::move(l.centre_shape);
-      }
-      absorb(next_line, l.poses, l.timing);
-      pending.erase(pending.begin());
-    }
-    if (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() >=
-        o.checkpoint_seconds)
-      checkpoint();
-  };
+  OrderedLines<Line> lines(
+      next_line, 2 * static_cast<std::size_t>(threads) + 2, [&](std::size_t iy, Line& l) {
+        map_file.append(l.csv);
+        timing_file.append(l.timing_csv);
+        if (l.centre_shape) {
+          if (fields) fields->centre_shape = l.centre_shape;
+          map.centre_shape = std::move(l.centre_shape);
+        }
+        absorb(iy, l.poses, l.timing);
+        if (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() >=
+            o.checkpoint_seconds)
+          checkpoint();
+      });
 
   RunOptions ro;
   ro.threads = threads;
@@ -204,20 +193,11 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
           l.timing_csv += '\n';
           step.stepped();
         }
-        std::unique_lock lock(mutex);
-        // Bounded memory: a thread far ahead of the next line to write waits for it.
-        while (iy != next_line && pending.size() >= max_pending) {
-          if (!step.proceed()) return false;
-          line_written.wait_for(lock, std::chrono::milliseconds(50));
-        }
-        pending.emplace(iy, std::move(l));
-        write_ready();
-        line_written.notify_all();
-        return true;
+        return lines.put(iy, std::move(l), step);
       });
   // Lines finished past one an interrupt cut are not written: the files hold whole lines from
   // the first, which is what --resume continues from.
-  pending.clear();
+  lines.drop_pending();
   std::fill(map.line_done.begin() + static_cast<long>(next_line), map.line_done.end(), 0);
   checkpoint();
 

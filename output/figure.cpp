@@ -819,6 +819,84 @@ void draw_panel(Canvas& c, const LineChartPanel& panel, const Box& cell, const S
   }
 }
 
+void draw_panel(Canvas& c, const WaterfallPanel& panel, const Box& cell, const Style& s,
+                PanelLayout& layout) {
+  const std::size_t n = panel.values.size();
+  if (n < 2 || panel.labels.size() != n)
+    throw std::invalid_argument("waterfall '" + panel.title +
+                                "': needs two values at least and a label for each");
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : panel.values)
+    if (std::isfinite(v)) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  if (!std::isfinite(lo)) lo = hi = 0;
+  if (!(hi > lo)) {
+    const double pad = lo != 0 ? 0.01 * std::abs(lo) : 1;
+    lo -= pad;
+    hi += pad;
+  }
+  // Room under the lowest value for the total bars to show, and above for the change labels.
+  const double span = hi - lo;
+  Frame f{};
+  f.y_min = panel.y.min.value_or(lo >= 0 ? std::max(0.0, lo - 0.35 * span) : lo - 0.35 * span);
+  f.y_max = panel.y.max.value_or(hi + 0.2 * span);
+  f.x_min = -0.5;
+  f.x_max = static_cast<double>(n) + 0.5;
+  const Ticks yt = linear_ticks(f.y_min, f.y_max, 5);
+  std::vector<std::string> xl = panel.labels;
+  xl.push_back(panel.end_label);
+  Margins m = axis_margins(yt, s, !panel.title.empty());
+  const double tick_h = Canvas::measure("0", s.tick_font).height;
+  m.bottom = s.axis + s.tick + 2 * s.pad + max_label_width(xl, s.tick_font) - tick_h;
+  f.plot = place_plot(cell, m, 0, false, 1, 1);
+  store_frame(f, layout);
+  Ticks xt;  // the bars are labelled below, rotated, not by ticks
+  draw_axes(c, f, xt, yt, "", panel.y.label, s, true, layout);
+  draw_title(c, panel.title, f.plot, s, yt, layout);
+
+  const double half = 0.32;
+  c.set_clip(f.plot.clip());
+  const auto bar = [&](double x, double a, double b, Rgb rgb) {
+    if (!std::isfinite(a) || !std::isfinite(b)) return;
+    const double y0 = std::min(f.py(a), f.py(b)), y1 = std::max(f.py(a), f.py(b));
+    c.rect(f.px(x - half), y0, f.px(x + half), std::max(y1, y0 + 1), Color::from(rgb));
+  };
+  bar(0, f.y_min, panel.values[0], panel.total);
+  bar(static_cast<double>(n), f.y_min, panel.values[n - 1], panel.total);
+  for (std::size_t i = 1; i < n; ++i) {
+    const double a = panel.values[i - 1], b = panel.values[i];
+    bar(static_cast<double>(i), a, b, b >= a ? panel.up : panel.down);
+  }
+  // Connectors: each bar's end level carried to the next bar.
+  LineStyle thin{s.axis, kAxisGrey, {2 * s.axis, 2 * s.axis}};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double v = panel.values[i];
+    if (!std::isfinite(v)) continue;
+    c.segment({f.px(i + half), f.py(v)}, {f.px(i + 1 - half), f.py(v)}, thin);
+  }
+  c.set_clip(std::nullopt);
+  for (std::size_t i = 1; i < n; ++i) {
+    const double a = panel.values[i - 1], b = panel.values[i];
+    const double top = std::isfinite(b) ? std::max(a, b) : a;
+    std::string t = "n/a";
+    if (std::isfinite(a) && std::isfinite(b) && a != 0) {
+      char buf[32];
+      const double pct = 100 * (b - a) / std::abs(a);
+      std::snprintf(buf, sizeof buf, std::abs(pct) < 9.95 ? "%+.1f%%" : "%+.0f%%", pct);
+      t = buf;
+      if (t[0] == '-') t = "\u2212" + t.substr(1);
+    }
+    if (std::isfinite(top))
+      c.text(t, f.px(static_cast<double>(i)), f.py(top) - s.pad, s.tick_font, kBlack, HAlign::left,
+             VAlign::middle, true);
+  }
+  for (std::size_t i = 0; i <= n; ++i)
+    c.text(xl[i], f.px(static_cast<double>(i)), f.plot.y1 + s.axis + s.pad, s.tick_font, kBlack,
+           HAlign::right, VAlign::middle, true);
+}
+
 void draw_mechanism(Canvas& c, const Frame& f, const MechanismDrawing& d, Color link_color,
                     double link_width, const Style& s, bool joints) {
   const LineStyle ls{link_width, link_color, {}};

@@ -89,6 +89,20 @@ struct LineChartPanel {
   std::vector<LineSeries> series;
 };
 
+// A waterfall chart: a start value, the steps that change it one after another, and the end
+// value, as bars along x. The first and the last bars are the values themselves (drawn up from
+// the bottom of the axis, which need not be zero: a small change on a large value stays
+// visible); each step floats from the value before it to the value after, coloured by its sign
+// and labelled with its relative change.
+struct WaterfallPanel {
+  std::string title;
+  std::vector<std::string> labels;  // one per value: labels[0] the start, labels[i] step i
+  std::vector<double> values;       // the value after each step; values[0] the start
+  std::string end_label = "total";  // the last bar's label (the end value again)
+  Axis y;                           // label with unit; unset limits follow the data
+  Rgb total{90, 90, 90}, up{0, 114, 178}, down{213, 94, 0};
+};
+
 struct MechanismDrawing {
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> links;  // mm
   std::vector<Eigen::Vector2d> joints;                             // mm
@@ -110,7 +124,8 @@ struct MechanismPanel {
   Rgb deformed_color{213, 94, 0};
 };
 
-using Panel = std::variant<HeatMapPanel, CategoryMapPanel, LineChartPanel, MechanismPanel>;
+using Panel =
+    std::variant<HeatMapPanel, CategoryMapPanel, LineChartPanel, WaterfallPanel, MechanismPanel>;
 
 struct Figure {
   int width = 1600, height = 1200;  // pixels

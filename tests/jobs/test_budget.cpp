@@ -54,3 +54,90 @@ TEST(BudgetJob, StepsFollowFromTheRungsAndSharesAddUpToOne) {
       << "the beam cursor dominates the chain variant's f1 change (issue 12's table)";
   fs::remove_all(dir);
 }
+
+namespace {
+
+jobs::BudgetOptions small_budget(const fs::path& dir) {
+  jobs::BudgetOptions o;
+  o.grid = compare::make_grid("-200:200,450:650", 0, "4x3");
+  o.grid_spec = "test";
+  o.threads = 2;
+  o.out_dir = dir.string();
+  o.progress = false;
+  return o;
+}
+
+}  // namespace
+
+TEST(BudgetJob, InterruptedThenResumedEqualsUninterrupted) {
+  const auto whole = scratch_dir("budget", "whole"), parts = scratch_dir("budget", "parts");
+  const io::Config config = io::Config::defaults();
+  const auto a = jobs::run_budget(config, io::settings(config), small_budget(whole));
+  ASSERT_TRUE(a.complete);
+  EXPECT_EQ(a.figures.size(), 2u);
+  for (const auto& f : a.figures) EXPECT_GT(fs::file_size(f), 10000u) << f;
+
+  jobs::BudgetOptions o = small_budget(parts);
+  o.stop = [](std::size_t done) { return done >= 5; };
+  const auto first = jobs::run_budget(config, io::settings(config), o);
+  EXPECT_FALSE(first.complete);
+  EXPECT_LT(first.poses_written, o.grid.size());
+  EXPECT_EQ(first.poses_written % 4, 0u) << "whole grid lines";
+  EXPECT_FALSE(fs::exists(parts / "budget.png"));
+  EXPECT_EQ(io::parse_csv(io::read_file((parts / "budget.csv").string())).rows.size(),
+            first.poses_written);
+
+  o.stop = nullptr;
+  o.resume = true;
+  const auto second = jobs::run_budget(config, io::settings(config), o);
+  ASSERT_TRUE(second.complete);
+  EXPECT_EQ(second.poses_computed + first.poses_written, o.grid.size());
+  EXPECT_EQ(io::read_file((parts / "budget.csv").string()),
+            io::read_file((whole / "budget.csv").string()));
+  // The statistics of the lines read back equal those computed in one go.
+  EXPECT_EQ(second.summary["steps"], a.summary["steps"]);
+  EXPECT_EQ(second.summary["share_of_total"], a.summary["share_of_total"]);
+  EXPECT_EQ(second.summary["fe_certificate"], a.summary["fe_certificate"]);
+  EXPECT_TRUE(fs::exists(parts / "budget_maps.png"));
+  fs::remove_all(whole);
+  fs::remove_all(parts);
+}
+
+TEST(BudgetJob, ResumeRefusesAnotherLadderOrConfigurationAndDamagedRows) {
+  const auto dir = scratch_dir("budget", "refuse");
+  io::Config config = io::Config::defaults();
+  jobs::BudgetOptions o = small_budget(dir);
+  o.figures = false;
+  o.threads = 1;
+  o.stop = [](std::size_t done) { return done >= 6; };
+  ASSERT_EQ(jobs::run_budget(config, io::settings(config), o).poses_written, 4u);
+  const std::string csv = io::read_file((dir / "budget.csv").string());
+  o.stop = nullptr;
+  o.resume = true;
+  jobs::BudgetOptions other = o;
+  other.ladder = {compare::Rung::LumpedPaper, compare::Rung::Fe};
+  EXPECT_THROW(jobs::run_budget(config, io::settings(config), other), std::invalid_argument);
+  io::Config edited = config;
+  edited.set("material.E_GPa", "70");
+  EXPECT_THROW(jobs::run_budget(edited, io::settings(edited), o), std::invalid_argument);
+  EXPECT_EQ(io::read_file((dir / "budget.csv").string()), csv) << "refused: nothing touched";
+
+  // A delta cell edited inside the checkpoint: the row no longer follows from its values.
+  const std::string key = "delta_fe_cursor_passive_f1_rel";
+  const io::CsvTable t = io::parse_csv(csv);
+  const int col = t.column(key);
+  ASSERT_GE(col, 0);
+  std::string damaged = csv;
+  const std::size_t row1 = damaged.find('\n') + 1;
+  std::size_t at = row1;
+  for (int c = 0; c < col; ++c) at = damaged.find(',', at) + 1;
+  damaged.insert(at, "9");
+  io::write_file_atomically((dir / "budget.csv").string(), damaged);
+  try {
+    jobs::run_budget(config, io::settings(config), o);
+    ADD_FAILURE() << "a damaged row was read back";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("budget.csv line 2"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}

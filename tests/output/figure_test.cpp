@@ -388,3 +388,31 @@ TEST(HeatMap, NarrowRangeFarFromZeroKeepsItsContrast) {
   EXPECT_TRUE(near_color(pixel(image, L.to_pixel({25.0, 40.0})), so::viridis().at(0.25)));
   EXPECT_TRUE(near_color(pixel(image, L.to_pixel({75.0, 40.0})), so::viridis().at(0.75)));
 }
+
+TEST(Waterfall, StepsFloatFromTheValueBeforeAndTotalsStandOnTheAxis) {
+  so::WaterfallPanel p;
+  p.title = "f1";
+  p.labels = {"start", "up", "down"};
+  p.values = {10, 14, 12};
+  p.y.label = "f (Hz)";
+  so::Figure fig;
+  fig.width = 800;
+  fig.height = 600;
+  fig.panels.push_back(p);
+  const so::DrawnFigure drawn = so::draw_figure(fig);
+  const so::Image image = so::render_scene(drawn.scene);
+  const so::PanelLayout& L = drawn.layout.panels.at(0);
+  // Bar i is centred on x = i; the end bar on x = 3.
+  EXPECT_EQ(pixel(image, L.to_pixel({0, 9.5})), p.total) << "start bar from the axis up to 10";
+  EXPECT_EQ(pixel(image, L.to_pixel({1, 12})), p.up) << "step 1 floats from 10 to 14";
+  EXPECT_NE(pixel(image, L.to_pixel({1, 9})), p.up) << "and not below 10";
+  EXPECT_EQ(pixel(image, L.to_pixel({2, 13})), p.down) << "step 2 from 14 down to 12";
+  EXPECT_NE(pixel(image, L.to_pixel({2, 11})), p.down);
+  EXPECT_EQ(pixel(image, L.to_pixel({3, 9.5})), p.total) << "end bar up to 12";
+  EXPECT_NE(pixel(image, L.to_pixel({3, 13})), p.total);
+  EXPECT_LE(L.y_min, 10);
+  EXPECT_GE(L.y_min, 0) << "a positive quantity's axis does not go below zero";
+  p.labels.pop_back();
+  fig.panels[0] = p;
+  EXPECT_THROW(so::draw_figure(fig), std::invalid_argument);
+}
