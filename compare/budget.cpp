@@ -145,7 +145,7 @@ BudgetEvaluator::~BudgetEvaluator() = default;
 BudgetEvaluator::BudgetEvaluator(BudgetEvaluator&&) noexcept = default;
 BudgetEvaluator& BudgetEvaluator::operator=(BudgetEvaluator&&) noexcept = default;
 
-BudgetRecord BudgetEvaluator::record(double x_mm, double y_mm) {
+BudgetRecord BudgetEvaluator::record(double x_mm, double y_mm, bool warm) {
   Impl& m = *impl_;
   BudgetRecord out;
   out.x_mm = x_mm;
@@ -179,6 +179,7 @@ BudgetRecord BudgetEvaluator::record(double x_mm, double y_mm) {
         const int k = m.model_of[r];
         mesh::Data& data = *m.data[static_cast<std::size_t>(k)];
         if (!solved[2 * k + v]) {
+          if (!warm) data.mesh(mv).clear_warm_start();
           (void)mesh::evaluate(*m.models[static_cast<std::size_t>(k)], data, m.md, mv);
           solved[2 * k + v] = 1;
         }

@@ -73,7 +73,9 @@ class BudgetEvaluator {
   BudgetEvaluator(BudgetEvaluator&&) noexcept;
   BudgetEvaluator& operator=(BudgetEvaluator&&) noexcept;
 
-  BudgetRecord record(double x_mm, double y_mm);
+  // warm: the eigen solves start from the previous pose's modes (the pose before on a grid
+  // line); false gives results that depend on this pose alone.
+  BudgetRecord record(double x_mm, double y_mm, bool warm = false);
 
  private:
   struct Impl;

@@ -198,10 +198,14 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
       [&](Worker& w, std::size_t iy, StepContext& step) {
         Line l;
         l.poses.resize(nx);
+        bool previous_reachable = false;
         for (std::size_t ix = 0; ix < nx; ++ix) {
           if (!step.proceed()) return false;
           BudgetRecord& b = l.poses[ix];
-          b = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy]);
+          // Warm starts follow the grid line from its first pose, as a map's: the files do not
+          // depend on the thread count or on where a run was interrupted.
+          b = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
+          previous_reachable = b.reason == mechanism::Reason::Reachable;
           l.csv += table.row(b);
           l.csv += '\n';
           for (auto& rung : b.rungs)  // what the summary and figures need stays
