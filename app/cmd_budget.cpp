@@ -4,6 +4,7 @@
 
 #include "app/commands.hpp"
 #include "io/columns.hpp"
+#include "io/csv.hpp"
 #include "jobs/budget.hpp"
 #include "jobs/runner.hpp"
 
@@ -43,7 +44,7 @@ int run_budget(const io::Config& config, const compare::Settings& settings,
     if (o.ladder.size() < 2)
       throw std::invalid_argument("--steps " + args.steps + ": give two rungs at least");
     if (!(args.checkpoint_s >= 0.01 && args.checkpoint_s <= 3600))
-      throw std::invalid_argument("--checkpoint " + std::to_string(args.checkpoint_s) +
+      throw std::invalid_argument("--checkpoint " + io::format_double(args.checkpoint_s) +
                                   ": seconds between checkpoints, from 0.01 to 3600");
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap budget: error: " << e.what() << "\n";

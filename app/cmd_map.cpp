@@ -4,6 +4,7 @@
 
 #include "app/commands.hpp"
 #include "io/columns.hpp"
+#include "io/csv.hpp"
 #include "jobs/map.hpp"
 #include "jobs/runner.hpp"
 
@@ -56,7 +57,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
     o.selection.fe_error = o.selection.fe && !args.no_fe_error;
     (void)jobs::threads_for(args.threads);
     if (!(args.checkpoint_s >= 0.01 && args.checkpoint_s <= 3600))
-      throw std::invalid_argument("--checkpoint " + std::to_string(args.checkpoint_s) +
+      throw std::invalid_argument("--checkpoint " + io::format_double(args.checkpoint_s) +
                                   ": seconds between checkpoints, from 0.01 to 3600");
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
