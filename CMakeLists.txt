@@ -26,6 +26,10 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
+# errno is never read: without it GCC pairs sin and cos of one angle into one sincos call, keeps
+# repeated calls once, and inlines sqrt (same results, docs/lumped.md "Cost").
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
+
 add_library(stiffmap_warnings INTERFACE)
 target_compile_options(stiffmap_warnings INTERFACE -Wall -Wextra -Wpedantic)
 

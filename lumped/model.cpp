@@ -1,6 +1,7 @@
 #include "lumped/model.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <numbers>
@@ -20,10 +21,8 @@ void compute(const Model& model, Data& data, Result<N, Q>& res) {
   using RowN = Eigen::Matrix<double, 1, N>;
   using Mat2N = Eigen::Matrix<double, 2, N>;
 
-  const double th = md.pose.theta;
-  const Vec2 ep(-std::sin(th), std::cos(th));
-  const double s1 = std::sin(md.q1), c1 = std::cos(md.q1);
-  const double s2 = std::sin(md.q2), c2 = std::cos(md.q2);
+  const Vec2 ep(-md.sth, md.cth);
+  const double s1 = md.s1, c1 = md.c1, s2 = md.s2, c2 = md.c2;
   const Vec2 u2 = j.B1 - j.A1, u4 = j.B2 - j.A2;
 
   auto& Jx = res.Jx;
@@ -85,7 +84,7 @@ void compute(const Model& model, Data& data, Result<N, Q>& res) {
   if constexpr (N == 3) {
     C[5](2, 2) = 1;
     const Eigen::RowVector3d phix = phi_rate(m, md, model.options.passive_inertia);
-    const Vec2 t(-std::sin(md.phi), std::cos(md.phi));
+    const Vec2 t(-md.sphi, md.cphi);
     C[6].template topRows<2>() = m.L7 * t * phix;
     C[7].template topRows<2>() = m.r[7] * t * phix;
     C[7].row(2) = phix;
@@ -102,11 +101,22 @@ void compute(const Model& model, Data& data, Result<N, Q>& res) {
   res.Mx = 0.5 * (res.Mx + res.Mx.transpose()).eval();
 
   res.deflection = res.compliance * model.load.template head<N>();
-  res.eig.compute(res.stiffness, res.Mx, Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
-  for (int i = 0; i < N; ++i)
-    res.frequencies_hz(i) =
-        std::sqrt(std::max(res.eig.eigenvalues()(i), 0.0)) / (2 * std::numbers::pi);
-  res.modes = res.eig.eigenvectors();
+  // K phi = lambda M phi as a standard problem in L^-1 K L^-T (M = L L^T), solved in closed
+  // form: Eigen's iterative QR costs more than the rest of the model at N = 2, 3.
+  const Eigen::LLT<typename Result<N, Q>::MatN> llt(res.Mx);
+  const auto& L = llt.matrixL();
+  typename Result<N, Q>::MatN A = L.solve(res.stiffness);
+  A = L.solve(A.transpose()).eval();
+  A = 0.5 * (A + A.transpose()).eval();
+  Eigen::SelfAdjointEigenSolver<typename Result<N, Q>::MatN> eig;
+  eig.computeDirect(A);
+  // Rayleigh quotients: the closed form's roots lose digits when two frequencies are close
+  // (1.6e-12 at 1.6 % apart); its vectors are accurate enough that the quotients are not.
+  for (int i = 0; i < N; ++i) {
+    const auto v = eig.eigenvectors().col(i);
+    res.frequencies_hz(i) = std::sqrt(std::max(v.dot(A * v), 0.0)) / (2 * std::numbers::pi);
+  }
+  res.modes = llt.matrixU().solve(eig.eigenvectors());
 }
 
 }  // namespace
@@ -116,7 +126,7 @@ Model::Model(const mechanism::Params& p, const Options& o)
 
 Eigen::RowVector3d phi_rate(const mechanism::Model& m, const mechanism::Data& d,
                             PassiveInertia reading) {
-  const double th = d.pose.theta, c = std::cos(th), s = std::sin(th);
+  const double th = d.pose.theta, c = d.cth, s = d.sth;
   // Differentiating L7 cos(phi - theta) = x_B cos(theta) + (y_B - yP) sin(theta).
   const double denom = m.L7 * std::sin(d.phi - th);
   Eigen::RowVector3d r(-c / denom, -s / denom, 1 - (-d.pose.x * s + (d.pose.y - m.yP) * c) / denom);
@@ -126,7 +136,7 @@ Eigen::RowVector3d phi_rate(const mechanism::Model& m, const mechanism::Data& d,
 
 void evaluate(const Model& model, Data& data, Variant variant) {
   if (variant == Variant::Passive) {
-    data.k7 = model.mech.k7(data.mech.phi);
+    data.k7 = model.mech.k7(data.mech.sphi, data.mech.cphi);
     compute(model, data, data.passive);
   } else {
     compute(model, data, data.no_passive);

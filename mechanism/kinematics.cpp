@@ -31,7 +31,9 @@ LinkState bar(const Vec2& a, const Vec2& b) {
 Reason inverse_kinematics(const Model& m, Data& d, const Pose& pose) {
   d.pose = pose;
   Joints& j = d.joints;
-  const Vec2 e(std::cos(pose.theta), std::sin(pose.theta));
+  d.cth = std::cos(pose.theta);
+  d.sth = std::sin(pose.theta);
+  const Vec2 e(d.cth, d.sth);
   j.O1 = m.O1;
   j.O2 = m.O2;
   j.P7 = m.P7;
@@ -44,16 +46,22 @@ Reason inverse_kinematics(const Model& m, Data& d, const Pose& pose) {
   const Vec2 d2(-(j.B2.x() - m.O2.x()), j.B2.y() - m.O2.y());  // left limb, mirrored
   d.q1 = outward_root(d1, m.L1, m.L2);
   d.q2 = outward_root(d2, m.L3, m.L4);
-  j.A1 = m.O1 + m.L1 * Vec2(std::cos(d.q1), std::sin(d.q1));
-  j.A2 = m.O2 + m.L3 * Vec2(-std::cos(d.q2), std::sin(d.q2));
+  d.c1 = std::cos(d.q1);
+  d.s1 = std::sin(d.q1);
+  d.c2 = std::cos(d.q2);
+  d.s2 = std::sin(d.q2);
+  j.A1 = m.O1 + m.L1 * Vec2(d.c1, d.s1);
+  j.A2 = m.O2 + m.L3 * Vec2(-d.c2, d.s2);
 
   // Slider: C6 on the cursor line, (C6 - B) . e = 0, with C6 = (L7 cos phi, yP + L7 sin phi).
   const double s = pose.x * e.x() + (pose.y - m.yP) * e.y();
   const double psi = std::abs(s) <= m.L7 ? std::acos(s / m.L7) : kNaN;
   d.phi = pose.theta + psi;
-  j.C6 = Vec2(m.L7 * std::cos(d.phi), m.yP + m.L7 * std::sin(d.phi));
-  j.C7 = m.P7 + m.L7 * Vec2(std::cos(d.phi), std::sin(d.phi));
-  j.C8 = m.P8 + m.L8 * Vec2(std::cos(d.phi), std::sin(d.phi));
+  d.cphi = std::cos(d.phi);
+  d.sphi = std::sin(d.phi);
+  j.C6 = Vec2(m.L7 * d.cphi, m.yP + m.L7 * d.sphi);
+  j.C7 = m.P7 + m.L7 * Vec2(d.cphi, d.sphi);
+  j.C8 = m.P8 + m.L8 * Vec2(d.cphi, d.sphi);
   d.cursor_length = (j.C6.x() - pose.x) * e.y() + (pose.y - j.C6.y()) * e.x();
 
   d.link[1] = bar(j.O1, j.A1);
@@ -69,7 +77,7 @@ Reason inverse_kinematics(const Model& m, Data& d, const Pose& pose) {
   d.sin_right = std::abs(cross(u1, u2)) / (m.L1 * m.L2);
   d.sin_left = std::abs(cross(u3, u4)) / (m.L3 * m.L4);
   d.sin_distal = std::abs(cross(u2, u4)) / (m.L2 * m.L4);
-  d.sin_crank = std::min(std::abs(std::sin(psi)), std::abs(std::sin(d.phi)));
+  d.sin_crank = std::min(std::abs(std::sin(psi)), std::abs(d.sphi));
 
   const auto on_branch = [](double q) { return q >= 0 && q <= std::numbers::pi / 2; };
   Reason r = Reason::Reachable;

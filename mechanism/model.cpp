@@ -79,9 +79,8 @@ Model::Model(const Params& p)
       k7_c(L6 / (6 * p.E * p.link[6].inertia)),
       sin_min(p.singular_sin_min) {}
 
-double Model::k7(double phi) const {
-  const double s = std::sin(phi), c = std::cos(phi);
-  return s * s / (k7_a * c * c + k7_b + k7_c * s * s);
-}
+double Model::k7(double phi) const { return k7(std::sin(phi), std::cos(phi)); }
+
+double Model::k7(double s, double c) const { return s * s / (k7_a * c * c + k7_b + k7_c * s * s); }
 
 }  // namespace stiffmap::mechanism

@@ -40,6 +40,7 @@ class Model {
 
   // k7 (N m/rad) at crank angle phi.
   double k7(double phi) const;
+  double k7(double sin_phi, double cos_phi) const;  // the same from sin and cos of phi
 };
 
 // Every joint of a pose (MODEL.md): the FE mesher places its nodes here. m.
@@ -64,6 +65,9 @@ struct Data {
   double q1 = 0, q2 = 0;     // rad, actuated joints on the branch [0, pi/2]
   double phi = 0;            // rad, crank angle from x, in (theta, theta + pi)
   double cursor_length = 0;  // m, L_c from B to C6
+  // cos and sin of q1, q2, phi and theta as the inverse kinematics computed them (the lumped
+  // model reuses them: the same numbers, no second evaluation).
+  double c1 = 1, s1 = 0, c2 = 1, s2 = 0, cphi = 1, sphi = 0, cth = 1, sth = 0;
   Joints joints;
   std::array<LinkState, 9> link{};  // index 1..8
   // Singularity measures, |sin| of transmission angles (-).
