@@ -54,6 +54,7 @@ void copy_fe(const mesh::Result& res, const Pairing& pairing, VariantResult& out
   out.mac = pairing.mac;
   out.dofs = res.dofs;
   out.elements = res.elements;
+  out.nodes = res.nodes;
   out.stages = res.seconds;
   out.seconds = res.seconds.total();
 }
@@ -195,6 +196,11 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
     }
   }
   return out;
+}
+
+const mesh::Mesh* Evaluator::fe_mesh(Variant v) const {
+  const auto& mesh = impl_->fe_data.mesh(v);
+  return mesh.built() ? &mesh : nullptr;
 }
 
 Evaluator::FeShape Evaluator::fe_shape(Variant v) const {

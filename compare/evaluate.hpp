@@ -15,6 +15,10 @@
 #include "mechanism/variant.hpp"
 #include "mesh/seconds.hpp"
 
+namespace stiffmap::mesh {
+class Mesh;
+}
+
 namespace stiffmap::compare {
 
 enum class ModelKind { Lumped = 0, Fe = 1 };
@@ -79,6 +83,7 @@ struct VariantResult {
   int modes_below = -1;
   int dofs = 0;
   int elements = 0;
+  int nodes = 0;  // FE only
   double k7 = 0;  // lumped passive only, N m/rad
   double seconds = 0;
   mesh::Seconds stages;
@@ -124,6 +129,10 @@ class Evaluator {
     Eigen::MatrixXd modes;  // (3 * nodes) x k: u_x, u_y, r_z of every node
   };
   FeShape fe_shape(Variant v) const;
+
+  // After record(): the FE mesh of a variant and its solutions at every node (unit load cases,
+  // mode shapes), for exporting them whole; nullptr when the FE did not build one.
+  const mesh::Mesh* fe_mesh(Variant v) const;
 
  private:
   struct Impl;

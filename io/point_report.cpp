@@ -71,6 +71,15 @@ nlohmann::ordered_json variant_json(const VariantResult& r, Variant v, bool lump
     j["certificate"] = certificate_json(r.certificate);
     j["dofs"] = r.dofs;
     j["elements"] = r.elements;
+    j["nodes"] = r.nodes;
+    // B's motion in each M-normalised mode (x_m, y_m[, theta_rad] per unit modal mass).
+    nlohmann::ordered_json modes = nlohmann::ordered_json::array();
+    for (Eigen::Index m = 0; m < r.platform_modes.cols(); ++m) {
+      nlohmann::ordered_json b = nlohmann::ordered_json::array();
+      for (int i = 0; i < n; ++i) b.push_back(r.platform_modes(i, m));
+      modes.push_back(b);
+    }
+    j["modes_at_B"] = modes;
     j["seconds"] = {{"mesh", r.stages.mesh},
                     {"assemble", r.stages.assemble},
                     {"factor", r.stages.factor},
