@@ -8,7 +8,6 @@
 #include "jobs/runner.hpp"
 
 namespace stiffmap::app {
-namespace {
 
 compare::Selection parse_selection(const std::string& models, const std::string& variants) {
   compare::Selection s;
@@ -45,8 +44,6 @@ compare::Selection parse_selection(const std::string& models, const std::string&
   });
   return s;
 }
-
-}  // namespace
 
 int run_map(const io::Config& config, const compare::Settings& settings, const MapArgs& args) {
   jobs::MapOptions o;

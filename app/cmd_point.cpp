@@ -1,10 +1,13 @@
 #include <cmath>
 #include <iostream>
 #include <optional>
+#include <stdexcept>
 
 #include "app/commands.hpp"
 #include "io/budget_report.hpp"
+#include "io/files.hpp"
 #include "io/point_report.hpp"
+#include "io/vtu.hpp"
 
 namespace stiffmap::app {
 
@@ -13,7 +16,16 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
     std::cerr << "stiffmap point: error: the pose must be two finite numbers in mm\n";
     return kExitBadInput;
   }
-  compare::Evaluator evaluator(settings, compare::Selection{});
+  compare::Selection selection;
+  try {
+    selection = parse_selection("both", args.variants);
+    // Checked (and created) before anything is computed: a bad folder writes nothing.
+    if (!args.vtu.empty()) io::make_output_dir(args.vtu, "--vtu");
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "stiffmap point: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  compare::Evaluator evaluator(settings, selection);
   const compare::PoseRecord r = evaluator.record(args.x_mm, args.y_mm);
   std::optional<compare::BudgetRecord> budget;
   if (args.budget)
@@ -27,7 +39,26 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
     std::cout << io::point_text(settings, r);
     if (budget) std::cout << "\n" << io::budget_text(*budget);
   }
-  if (r.reason != mechanism::Reason::Reachable) return kExitUnreachable;
+  if (r.reason != mechanism::Reason::Reachable) {
+    if (!args.vtu.empty())
+      std::cerr << "stiffmap point: --vtu " << args.vtu
+                << ": nothing written, the pose is outside the workspace\n";
+    return kExitUnreachable;
+  }
+  if (!args.vtu.empty()) {
+    std::vector<std::string> written;
+    try {
+      written = io::write_point_vtu(args.vtu, settings, r, evaluator);
+    } catch (const std::exception& e) {
+      std::cerr << "stiffmap point: error: --vtu " << args.vtu << ": " << e.what() << "\n";
+      return kExitFailure;
+    }
+    // On stderr with --json, so that stdout stays one JSON document.
+    std::ostream& note = args.json ? std::cerr : std::cout;
+    if (written.empty())
+      note << "ParaView files: none written to " << args.vtu << " (no FE variant computed)\n";
+    for (const auto& f : written) note << "ParaView collection: " << f << "\n";
+  }
   if (!io::fe_certified(r)) {
     std::cerr << "stiffmap point: error: an FE variant failed or is not certified (see "
                  "\"certificate\" / \"error\" above; docs/mesh.md, \"Certificate\"): its "

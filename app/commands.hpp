@@ -1,6 +1,7 @@
 #pragma once
 #include <string>
 
+#include "compare/evaluate.hpp"
 #include "io/config.hpp"
 
 namespace stiffmap::app {
@@ -17,7 +18,13 @@ struct PointArgs {
   double y_mm = 0;
   bool json = false;
   bool budget = false;
+  std::string variants = "passive,no_passive";
+  std::string vtu;  // folder for the ParaView files; empty: none
 };
+
+// "--model lumped,fe" and "--variant passive,no_passive" (each also "both") as a selection.
+// Throws std::invalid_argument naming the option, the value and what is allowed.
+compare::Selection parse_selection(const std::string& models, const std::string& variants);
 
 struct MapArgs {
   std::string region = "-250:250,450:650";  // mm, XMIN:XMAX,YMIN:YMAX

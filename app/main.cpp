@@ -100,6 +100,15 @@ int main(int argc, char** argv) {
   point_cmd->add_flag("--budget", point.budget,
                       "add the error budget: the ladder of models from the paper's lumped model "
                       "to the full FE, one assumption a rung");
+  point_cmd
+      ->add_option("--variant", point.variants,
+                   "variants: passive, no_passive or both (comma-separated)")
+      ->capture_default_str();
+  point_cmd
+      ->add_option("--vtu", point.vtu,
+                   "also write ParaView files into this folder: each FE variant at rest, under "
+                   "the load and in every mode (.vtu), and a .pvd collection per variant")
+      ->type_name("DIR");
 
   app::MapArgs map;
   auto* map_cmd = cli.add_subcommand(

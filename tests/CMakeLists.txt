@@ -18,3 +18,17 @@ foreach(module fem mechanism lumped mesh output compare io plots jobs app)
     gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()
 endforeach()
+
+# ParaView files read back with Python's xml module (docs/export.md). Debian's python3 first.
+find_program(STIFFMAP_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(STIFFMAP_PYTHON3 python3)
+if(STIFFMAP_PYTHON3)
+  add_test(NAME vtu_readback
+           COMMAND ${STIFFMAP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/vtu_readback.py
+                   $<TARGET_FILE:stiffmap> ${CMAKE_CURRENT_BINARY_DIR}/vtu_readback)
+else()
+  add_test(NAME vtu_readback
+           COMMAND sh -c "echo 'vtu_readback SKIPPED: python3 not found (scripts/install-deps installs it)'; exit 77")
+endif()
+set_tests_properties(vtu_readback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
