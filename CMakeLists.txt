@@ -29,20 +29,31 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 add_library(stiffmap_warnings INTERFACE)
 target_compile_options(stiffmap_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
-# stiffmap_module(NAME DEPS ...): one static library from the .cpp files of its folder.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# stiffmap_module(NAME DEPS ...): one static library from the .cpp files of its folder, also
+# stiffmap::NAME; installed with its headers in include/NAME/ and exported in the CMake package
+# (docs/export.md).
 function(stiffmap_module name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
+  set(includes $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   if(NOT sources)
     # A module with headers only so far.
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_include_directories(${name} INTERFACE ${includes})
     target_link_libraries(${name} INTERFACE ${ARG_DEPS})
-    return()
+  else()
+    add_library(${name} STATIC ${sources})
+    target_include_directories(${name} PUBLIC ${includes})
+    target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE $<BUILD_INTERFACE:stiffmap_warnings>)
   endif()
-  add_library(${name} STATIC ${sources})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE stiffmap_warnings)
+  add_library(stiffmap::${name} ALIAS ${name})
+  set_target_properties(${name} PROPERTIES EXPORT_NAME ${name})
+  install(TARGETS ${name} EXPORT stiffmapTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${name})
 endfunction()
 
 if(STIFFMAP_FUZZ)
@@ -62,6 +73,19 @@ add_subdirectory(io)
 add_subdirectory(plots)
 add_subdirectory(jobs)
 add_subdirectory(app)
+
+# The CMake package: find_package(stiffmap) gives stiffmap::fem, stiffmap::lumped, ... with their
+# dependencies found again by stiffmapConfig.cmake (CHOLMOD through cmake/FindCHOLMOD.cmake).
+set(STIFFMAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/stiffmap)
+install(EXPORT stiffmapTargets NAMESPACE stiffmap:: DESTINATION ${STIFFMAP_CMAKE_DIR})
+configure_package_config_file(cmake/stiffmapConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/stiffmapConfig.cmake INSTALL_DESTINATION ${STIFFMAP_CMAKE_DIR})
+# 0.x: a minor version may change the API.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/stiffmapConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/stiffmapConfig.cmake
+              ${PROJECT_BINARY_DIR}/stiffmapConfigVersion.cmake cmake/FindCHOLMOD.cmake
+        DESTINATION ${STIFFMAP_CMAKE_DIR})
 
 if(STIFFMAP_BUILD_TESTS)
   find_package(GTest REQUIRED CONFIG)

@@ -32,3 +32,20 @@ else()
 endif()
 set_tests_properties(vtu_readback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# The CMake package: install this build into the build folder, then configure, build and run a
+# project outside the tree against it (tests/package/consumer). The compiler and the flags are
+# this build's (the sanitizer build links its instrumented libraries).
+set(package_dir ${CMAKE_BINARY_DIR}/package-test)
+add_test(NAME package_install
+         COMMAND ${CMAKE_COMMAND} --install ${CMAKE_BINARY_DIR} --prefix ${package_dir}/prefix)
+add_test(NAME package_consumer
+         COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer
+                 ${package_dir}/consumer --build-generator ${CMAKE_GENERATOR} --build-noclean
+                 --build-options -DCMAKE_PREFIX_PATH=${package_dir}/prefix
+                 -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+                 "-DCMAKE_CXX_FLAGS=${CMAKE_CXX_FLAGS}"
+                 "-DCMAKE_EXE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
+                 --test-command consumer)
+set_tests_properties(package_install PROPERTIES FIXTURES_SETUP stiffmap_package)
+set_tests_properties(package_consumer PROPERTIES FIXTURES_REQUIRED stiffmap_package TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "f1 = 35\\.18 Hz \\(lumped\\), 35\\.28 Hz \\(FE\\)")
