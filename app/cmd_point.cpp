@@ -1,4 +1,5 @@
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <stdexcept>
@@ -17,9 +18,11 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
     return kExitBadInput;
   }
   compare::Selection selection;
+  bool vtu_existed = false;
   try {
     selection = parse_selection("both", args.variants);
     // Checked (and created) before anything is computed: a bad folder writes nothing.
+    vtu_existed = !args.vtu.empty() && std::filesystem::exists(args.vtu);
     if (!args.vtu.empty()) io::make_output_dir(args.vtu, "--vtu");
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap point: error: " << e.what() << "\n";
@@ -40,9 +43,12 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
     if (budget) std::cout << "\n" << io::budget_text(*budget);
   }
   if (r.reason != mechanism::Reason::Reachable) {
-    if (!args.vtu.empty())
+    if (!args.vtu.empty()) {
+      std::error_code ec;
+      if (!vtu_existed) std::filesystem::remove(args.vtu, ec);  // the empty folder made above
       std::cerr << "stiffmap point: --vtu " << args.vtu
                 << ": nothing written, the pose is outside the workspace\n";
+    }
     return kExitUnreachable;
   }
   if (!args.vtu.empty()) {

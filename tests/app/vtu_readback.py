@@ -115,7 +115,8 @@ def main():
     check(r.returncode == 2 and "--variant" in r.stderr and not os.path.exists(out),
           "--variant sideways: exit %d, stderr %r" % (r.returncode, r.stderr))
     r = run(binary, "point", "0", "9000", "--vtu", out)
-    check(r.returncode == 3 and os.listdir(out) == [], "an unreachable pose writes nothing")
+    check(r.returncode == 3 and not os.path.exists(out), "an unreachable pose writes nothing")
+    os.makedirs(out)
 
     # A stale mode file of an earlier run with more modes is removed.
     with open(os.path.join(out, "passive_mode_99.vtu"), "w") as f:
