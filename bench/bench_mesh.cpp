@@ -82,7 +82,7 @@ BENCHMARK(BM_Variant)
 // lumped model (both variants, and the consistent reading for the pairing), both FE variants and
 // their pairing with the lumped modes.
 void BM_Pose(benchmark::State& state) {
-  const compare::Settings settings{mechanism::table1(), {}, {}};
+  const compare::Settings settings{mechanism::table1(), {}, {}, false, {}};
   compare::Evaluator ev(settings, {});
   const auto poses = row_poses(mechanism::Model(settings.mech));
   std::size_t i = 0;
