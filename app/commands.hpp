@@ -19,6 +19,15 @@ struct PointArgs {
   bool budget = false;
 };
 
+struct ExportCcxArgs {
+  double x_mm = 0;
+  double y_mm = 0;
+  std::string out;  // FILE.inp
+  std::string variant = "passive";
+  int modes = 6;
+  bool no_unit_loads = false;
+};
+
 struct MapArgs {
   std::string region = "-250:250,450:650";  // mm, XMIN:XMAX,YMIN:YMAX
   double step_mm = 5;
@@ -89,6 +98,10 @@ int run_budget(const io::Config& config, const compare::Settings& settings, cons
 
 // `stiffmap map`: the main job.
 int run_map(const io::Config& config, const compare::Settings& settings, const MapArgs& args);
+
+// `stiffmap export-ccx X_MM Y_MM --out FILE.inp`: the pose's FE model as a CalculiX deck.
+int run_export_ccx(const io::Config& config, const compare::Settings& settings,
+                   const ExportCcxArgs& args);
 
 // `stiffmap point X_MM Y_MM`: the pose, its joints and the results of both models.
 int run_point(const io::Config& config, const compare::Settings& settings, const PointArgs& args);

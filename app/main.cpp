@@ -101,6 +101,23 @@ int main(int argc, char** argv) {
                       "add the error budget: the ladder of models from the paper's lumped model "
                       "to the full FE, one assumption a rung");
 
+  app::ExportCcxArgs ccx;
+  std::string ccx_x_text, ccx_y_text;
+  auto* ccx_cmd = cli.add_subcommand(
+      "export-ccx",
+      "write the pose's FE model as a CalculiX input deck (B31 beams, equations, masses, the "
+      "load at B, unit loads and a *FREQUENCY step; docs/calculix.md)");
+  ccx_cmd->add_option("X_MM", ccx_x_text, "x of the platform centre B, in mm")->required();
+  ccx_cmd->add_option("Y_MM", ccx_y_text, "y of the platform centre B, in mm")->required();
+  ccx_cmd->add_option("--out", ccx.out, "the deck to write, FILE.inp (written atomically)")
+      ->required();
+  ccx_cmd->add_option("--variant", ccx.variant, "passive (with the chain) or no_passive")
+      ->capture_default_str();
+  ccx_cmd->add_option("--modes", ccx.modes, "modes asked of the *FREQUENCY step")
+      ->capture_default_str();
+  ccx_cmd->add_flag("--no-unit-loads", ccx.no_unit_loads,
+                    "only the load's static step (no unit load cases for the compliance)");
+
   app::MapArgs map;
   auto* map_cmd = cli.add_subcommand(
       "map", "map both models over a grid of the workspace: map.csv, timings.csv, summary.json");
@@ -246,6 +263,16 @@ int main(int argc, char** argv) {
         return app::kExitBadInput;
       }
       return app::run_point(config, settings, point);
+    }
+    if (ccx_cmd->parsed()) {
+      if (!parse_finite(ccx_x_text, ccx.x_mm) || !parse_finite(ccx_y_text, ccx.y_mm)) {
+        std::cerr << "stiffmap export-ccx: error: the pose must be two finite numbers in mm, got "
+                     "X_MM="
+                  << ccx_x_text << " Y_MM=" << ccx_y_text
+                  << " (e.g. `stiffmap export-ccx 0 550 --out pose.inp`)\n";
+        return app::kExitBadInput;
+      }
+      return app::run_export_ccx(config, settings, ccx);
     }
     if (map_cmd->parsed()) return app::run_map(config, settings, map);
     if (converge_cmd->parsed()) return app::run_converge(config, settings, converge);
