@@ -134,10 +134,10 @@ class Writer {
         rotation_node_[rb.master] = next_node_++;
     for (const fem::PointMass& p : f_.point_masses()) {
       if (p.J <= 0) continue;
-      if (!rotation_node_.count(p.node) || !(p.m > 0))
+      if (!(rotation_node_.count(p.node) || beam_node_[p.node]) || !(p.m > 0))
         throw std::invalid_argument(
-            "calculix_deck: a rotary inertia away from a rigid platform's master node cannot be "
-            "exported (fe.platform = \"rigid\" carries it at B)");
+            "calculix_deck: a rotary inertia without a mass, or at a node without a rotation, "
+            "cannot be exported");
       // Two halves of m at +-r along x: the same mass, centre and J = m r^2 about the node.
       const double r = std::sqrt(p.J / p.m);
       const fem::Node& c = f_.nodes()[p.node];
@@ -197,7 +197,8 @@ class Writer {
     line("*HEADING");
     line(o_.heading.empty() ? std::string("stiffmap FE model") : o_.heading);
     line("** Written by stiffmap export-ccx (io/calculix.cpp; docs/calculix.md). SI units: m, kg,");
-    line("** N, Pa, s. The planar model (x, y) in 3-D: z translations and x, y rotations held.");
+    line("** N, Pa, s. The planar model (x, y) in 3-D: z held at every node, and at every beam");
+    line("** node the out-of-plane rotation nearer its axis (torsion).");
   }
 
   void nodes() {
@@ -406,7 +407,10 @@ class Writer {
     line("*CLOAD, OP=NEW");
     line(std::to_string(B) + ", 1, " + num(F.x()));
     line(std::to_string(B) + ", 2, " + num(F.y()));
-    if (R > 0) line(std::to_string(R) + ", 1, " + num(F.z()));
+    if (R > 0)
+      line(std::to_string(R) + ", 1, " + num(F.z()));
+    else if (variant_ == mechanism::Variant::Passive && beam_node_[mesh_.node_B()])
+      line(std::to_string(B) + ", 6, " + num(F.z()));  // a beam node B (a beam cursor or platform)
     line("*NODE PRINT, NSET=N_B");
     line("U");
     if (file) {

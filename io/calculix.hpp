@@ -22,9 +22,11 @@ struct CalculixOptions {
 // What a reader of ccx's output needs to find B's results.
 struct CalculixDeck {
   std::string text;
-  int node_B = 0;         // ccx node of B (translations: DOF 1, 2)
-  int node_rotation = 0;  // ccx node whose DOF 1 is B's rotation r_z (0 without the chain)
-  int static_steps = 0;   // the load, then the unit loads; then one *FREQUENCY step
+  int node_B = 0;  // ccx node of B (translations: DOF 1, 2)
+  // ccx node whose DOF 1 is B's rotation r_z; 0 without the chain, and where B is a beam node
+  // (fe.cursor or fe.platform = "beam": r_z is B's own DOF 6, loaded there, not printed)
+  int node_rotation = 0;
+  int static_steps = 0;  // the load, then the unit loads; then one *FREQUENCY step
   int modes = 0;
 };
 

@@ -273,5 +273,43 @@ TEST(Calculix, CcxAgreesWithStiffmapsFeAtThreePoses) {
   std::filesystem::remove_all(dir);
 }
 
+// The beam options go through the same generic code: a beam cursor makes B a beam node (its
+// rotation a knot carrying the platform's rigid body and rotary inertia), a beam platform
+// drops the point mass.
+TEST(Calculix, CcxAgreesWithBeamCursorAndBeamPlatform) {
+  if (!have_ccx())
+    GTEST_SKIP() << "ccx (CalculiX) is not installed: scripts/install-deps installs calculix-ccx";
+  char tmpl[] = "/tmp/stiffmap_ccx_XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl), nullptr);
+  const std::filesystem::path dir(tmpl);
+  for (int option = 0; option < 2; ++option) {
+    auto s = defaults();
+    (option == 0 ? s.fe.cursor : s.fe.platform) = mesh::MemberModel::Beam;
+    SCOPED_TRACE(option == 0 ? "fe.cursor = beam" : "fe.platform = beam");
+    const CalculixExport e = calculix_deck_at(s, 0, 550, Variant::Passive);
+    ASSERT_EQ(e.reason, mechanism::Reason::Reachable);
+    const CcxResult r = run_ccx(dir, e.deck);
+    const mechanism::Model mech(s.mech);
+    mechanism::Data pose;
+    ASSERT_EQ(mechanism::workspace_check(mech, pose, {0, 0.55, 0}), mechanism::Reason::Reachable);
+    mesh::Options o = s.fe;
+    o.modes = 6;
+    o.modes_below_hz = 0;
+    const mesh::Model fe(s.mech, o);
+    mesh::Data data;
+    ASSERT_TRUE(mesh::evaluate(fe, data, pose, Variant::Passive).ok());
+    const mesh::Result& ref = data.result(Variant::Passive);
+    ASSERT_GE(r.hz.size(), 2u) << r.log;
+    ASSERT_GE(r.u_B.size(), 1u) << r.log;
+    std::printf("ccx vs stiffmap FE, %s: f1 %.3f / %.3f Hz, f2 %.3f / %.3f Hz, dy %.4f / %.4f um\n",
+                option == 0 ? "beam cursor" : "beam platform", r.hz[0], ref.frequencies_hz[0],
+                r.hz[1], ref.frequencies_hz[1], 1e6 * r.u_B[0][1], 1e6 * ref.deflection.y());
+    EXPECT_LT(std::abs(r.hz[0] / ref.frequencies_hz[0] - 1), 0.006);
+    EXPECT_LT(std::abs(r.hz[1] / ref.frequencies_hz[1] - 1), 0.006);
+    EXPECT_LT(std::abs(r.u_B[0][1] / ref.deflection.y() - 1), 0.01);
+  }
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace stiffmap::io
