@@ -48,10 +48,12 @@ void compute(const Model& model, Data& data, Result<N, Q>& res) {
     res.kq(6) = data.k7;
   }
 
-  res.Jprime = Jx.partialPivLu().solve(Jq);
+  // Closed-form inverses at N = 2, 3: Eigen's triangular solves with blocking cost more than the
+  // rest of the model at this size (callgrind); the IK keeps J_x and M_x far from singular.
+  res.Jprime.noalias() = Jx.inverse() * Jq;
   res.compliance = res.Jprime * res.kq.cwiseInverse().asDiagonal() * res.Jprime.transpose();
   res.compliance = 0.5 * (res.compliance + res.compliance.transpose()).eval();
-  res.stiffness = res.compliance.llt().solve(Result<N, Q>::MatN::Identity());
+  res.stiffness = res.compliance.inverse();
   res.stiffness = 0.5 * (res.stiffness + res.stiffness.transpose()).eval();
 
   res.J.row(0) = Jx.row(0) / Jq(0, 0);
@@ -103,10 +105,10 @@ void compute(const Model& model, Data& data, Result<N, Q>& res) {
   res.deflection = res.compliance * model.load.template head<N>();
   // K phi = lambda M phi as a standard problem in L^-1 K L^-T (M = L L^T), solved in closed
   // form: Eigen's iterative QR costs more than the rest of the model at N = 2, 3.
-  const Eigen::LLT<typename Result<N, Q>::MatN> llt(res.Mx);
-  const auto& L = llt.matrixL();
-  typename Result<N, Q>::MatN A = L.solve(res.stiffness);
-  A = L.solve(A.transpose()).eval();
+  using MatN = typename Result<N, Q>::MatN;
+  const Eigen::LLT<MatN> llt(res.Mx);
+  const MatN Li = MatN(llt.matrixL()).inverse();
+  MatN A = Li * res.stiffness * Li.transpose();
   A = 0.5 * (A + A.transpose()).eval();
   Eigen::SelfAdjointEigenSolver<typename Result<N, Q>::MatN> eig;
   eig.computeDirect(A);
@@ -116,7 +118,7 @@ void compute(const Model& model, Data& data, Result<N, Q>& res) {
     const auto v = eig.eigenvectors().col(i);
     res.frequencies_hz(i) = std::sqrt(std::max(v.dot(A * v), 0.0)) / (2 * std::numbers::pi);
   }
-  res.modes = llt.matrixU().solve(eig.eigenvectors());
+  res.modes.noalias() = Li.transpose() * eig.eigenvectors();
 }
 
 }  // namespace
