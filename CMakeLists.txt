@@ -27,7 +27,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 # errno is never read: without it GCC pairs sin and cos of one angle into one sincos call, keeps
-# repeated calls once, and inlines sqrt (same results, docs/lumped.md "Cost").
+# repeated calls once, and inlines sqrt (same results, docs/lumped.md "Speed").
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
 
 add_library(stiffmap_warnings INTERFACE)
