@@ -59,6 +59,58 @@ io::MapManifest resume_manifest(const fs::path& dir, const std::string& config_t
 
 }  // namespace
 
+bool compute_line(compare::Evaluator& evaluator, const compare::Grid& grid, std::size_t iy,
+                  std::vector<PoseRecord>& poses, const std::function<bool()>& proceed,
+                  const std::function<void(std::size_t ix)>& after) {
+  const std::size_t nx = grid.x_mm.size();
+  poses.resize(nx);
+  bool previous_reachable = false;
+  for (std::size_t ix = 0; ix < nx; ++ix) {
+    if (proceed && !proceed()) return false;
+    // Warm starts follow the grid line from its first pose, whatever the thread: the results do
+    // not depend on the thread count or on where a run was interrupted.
+    poses[ix] = evaluator.record(grid.x_mm[ix], grid.y_mm[iy], previous_reachable);
+    if (ix > 0) compare::track_lowest_mode(poses[ix - 1], poses[ix]);
+    previous_reachable = poses[ix].reason == mechanism::Reason::Reachable;
+    if (after) after(ix);
+  }
+  return true;
+}
+
+compare::MapResult compute_map(const compare::Settings& settings,
+                               const compare::Selection& selection, const compare::Grid& grid,
+                               int threads, std::function<bool(std::size_t poses_done)> stop) {
+  const std::size_t nx = grid.x_mm.size(), ny = grid.y_mm.size();
+  compare::MapResult map;
+  map.settings = settings;
+  map.selection = selection;
+  map.grid = grid;
+  map.poses.assign(grid.size(), PoseRecord{});
+  map.timing.assign(grid.size(), PoseTiming{});
+  map.line_done.assign(ny, 0);
+  RunOptions ro;
+  ro.threads = threads_for(threads);
+  ro.progress = false;
+  ro.what = "stiffmap map";
+  ro.stop = std::move(stop);
+  run_units<Worker>(
+      ny, nx, map.line_done, ro, [&] { return Worker{compare::Evaluator(settings, selection)}; },
+      [&](Worker& w, std::size_t iy, StepContext& step) {
+        std::vector<PoseRecord> poses;
+        if (!compute_line(
+                w.evaluator, grid, iy, poses, [&] { return step.proceed(); },
+                [&](std::size_t) { step.stepped(); }))
+          return false;
+        // Each line's poses are its own: no other thread writes them.
+        for (std::size_t ix = 0; ix < nx; ++ix) {
+          map.timing[iy * nx + ix] = compare::timing_of(poses[ix]);
+          map.poses[iy * nx + ix] = std::move(poses[ix]);
+        }
+        return true;
+      });
+  return map;
+}
+
 MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
                    const MapOptions& o) {
   const auto t_start = Clock::now();
@@ -174,24 +226,21 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
       ny, nx, map.line_done, ro, [&] { return Worker{compare::Evaluator(settings, o.selection)}; },
       [&](Worker& w, std::size_t iy, StepContext& step) {
         Line l;
-        l.poses.resize(nx);
         l.timing.resize(nx);
-        bool previous_reachable = false;
+        const bool whole = compute_line(
+            w.evaluator, o.grid, iy, l.poses, [&] { return step.proceed(); },
+            [&](std::size_t ix) {
+              l.timing[ix] = compare::timing_of(l.poses[ix]);
+              if (iy * nx + ix == map.centre() && o.selection.fe && o.selection.passive)
+                l.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);
+              step.stepped();
+            });
+        if (!whole) return false;
         for (std::size_t ix = 0; ix < nx; ++ix) {
-          if (!step.proceed()) return false;
-          // Warm starts follow the grid line from its first pose, whatever the thread: the
-          // results do not depend on the thread count or on where a run was interrupted.
-          l.poses[ix] = w.evaluator.record(o.grid.x_mm[ix], o.grid.y_mm[iy], previous_reachable);
-          l.timing[ix] = compare::timing_of(l.poses[ix]);
-          if (ix > 0) compare::track_lowest_mode(l.poses[ix - 1], l.poses[ix]);
-          previous_reachable = l.poses[ix].reason == mechanism::Reason::Reachable;
-          if (iy * nx + ix == map.centre() && o.selection.fe && o.selection.passive)
-            l.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);
           l.csv += table.row(l.poses[ix]);
           l.csv += '\n';
           l.timing_csv += ttable.row(l.poses[ix].x_mm, l.poses[ix].y_mm, l.timing[ix]);
           l.timing_csv += '\n';
-          step.stepped();
         }
         return lines.put(iy, std::move(l), step);
       });

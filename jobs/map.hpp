@@ -44,6 +44,22 @@ struct MapOutcome {
   compare::MapResult map;            // every record, typed, with MapOptions::keep_records
 };
 
+// The poses of grid line iy, in order: each FE eigen solve warm-started from the line's previous
+// pose when it was reachable, the lowest mode tracked along the line, so that a line's records do
+// not depend on the thread that computes it. after(ix) is called once pose ix is recorded (the
+// evaluator still holds its FE solve). False when `proceed` said stop (the line is not whole).
+bool compute_line(compare::Evaluator& evaluator, const compare::Grid& grid, std::size_t iy,
+                  std::vector<compare::PoseRecord>& poses, const std::function<bool()>& proceed,
+                  const std::function<void(std::size_t ix)>& after);
+
+// A map in memory, no files: every pose of `grid` through the selected models and variants on
+// the grid runner, the same records `run_map` writes to map.csv. `stop` (may be empty) is asked
+// between poses; an interrupted run has line_done 0 for the lines it did not finish. Throws
+// std::invalid_argument for a bad thread count.
+compare::MapResult compute_map(const compare::Settings& settings,
+                               const compare::Selection& selection, const compare::Grid& grid,
+                               int threads, std::function<bool(std::size_t poses_done)> stop = {});
+
 // Throws std::invalid_argument for a --resume that does not match the folder's results, and
 // io::ReadError for damaged files in it.
 MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
