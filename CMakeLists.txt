@@ -13,6 +13,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 option(STIFFMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(STIFFMAP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(STIFFMAP_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; see scripts/fuzz)" OFF)
+option(STIFFMAP_PYTHON "Build the Python module (python/) when Python's development files and pybind11 are found" ON)
 
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(Spectra 1.0 REQUIRED CONFIG)
@@ -25,6 +26,29 @@ find_package(Freetype REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
+# The Python module (python/, docs/python.md): only when Python's development files and pybind11
+# are both found; without them everything else builds and tests as before. Debian's python3
+# first (its python3-numpy and python3-pytest run the tests), as tests/CMakeLists.txt does.
+set(STIFFMAP_WITH_PYTHON OFF)
+if(STIFFMAP_PYTHON AND NOT STIFFMAP_FUZZ)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3 QUIET COMPONENTS Interpreter Development.Module)
+  if(Python_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(Python_FOUND AND pybind11_FOUND)
+    set(STIFFMAP_WITH_PYTHON ON)
+    # The static libraries are linked into the module, a shared object.
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    message(STATUS "stiffmap: Python module on (Python ${Python_VERSION}, pybind11 ${pybind11_VERSION})")
+  else()
+    message(STATUS "stiffmap: Python module off (needs python3-dev and pybind11-dev; scripts/install-deps)")
+  endif()
+endif()
 
 # errno is never read: without it GCC pairs sin and cos of one angle into one sincos call, keeps
 # repeated calls once, and inlines sqrt (same results, docs/lumped.md "Cost").
@@ -96,6 +120,10 @@ if(STIFFMAP_BUILD_TESTS)
   enable_testing()
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+# After enable_testing(): python/ adds its pytest run to ctest.
+if(STIFFMAP_WITH_PYTHON)
+  add_subdirectory(python)
 endif()
 if(STIFFMAP_FUZZ)
   # Coverage for libFuzzer and ASan + UBSan checks in the code the harnesses run: the
