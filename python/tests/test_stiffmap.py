@@ -6,7 +6,9 @@ import csv
 import json
 import math
 import os
+import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -238,3 +240,21 @@ def test_map_dataframe_when_pandas_is_importable():
         return
     df = stiffmap.map(region_mm=SMALL_REGION, step_mm=SMALL_STEP)
     assert isinstance(df, pandas.DataFrame) and len(df) == 15
+
+
+def test_map_interrupted_raises_keyboard_interrupt():
+    code = (
+        "import sys, stiffmap\n"
+        "print('started', flush=True)\n"
+        "try:\n"
+        "    stiffmap.map(step_mm=2, threads=1, dataframe=False)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+        "    sys.exit(0)\n"
+        "print('finished', flush=True)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=120)
+    assert out.strip() == "interrupted" and p.returncode == 0
