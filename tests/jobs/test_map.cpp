@@ -195,6 +195,34 @@ TEST(Map, OneAndTwoThreadsGiveIdenticalFiles) {
   EXPECT_EQ(a.map_text, b.map_text);
 }
 
+// The map in memory (the Python module's) is the map run_map writes: map.csv's rows formatted
+// from compute_map's records are the file's, at one thread and at two.
+TEST(Map, ComputedInMemoryEqualsTheWrittenFile) {
+  const auto dir = scratch("memory");
+  const MapRun a = run(small(dir, 2));
+  const Config config = Config::defaults();
+  const Settings s = settings(config);
+  const MapOptions o = small(dir);
+  for (int threads : {1, 2}) {
+    const MapResult m = compute_map(s, o.selection, o.grid, threads);
+    ASSERT_TRUE(m.complete());
+    const MapTable table(o.selection, fe_mode_columns(s), m.error_length());
+    std::string text = table.header() + "\n";
+    for (const auto& p : m.poses) text += table.row(p) + "\n";
+    EXPECT_EQ(text, a.map_text) << threads << " threads";
+  }
+}
+
+TEST(Map, ComputeMapStopsWhenAsked) {
+  const Config config = Config::defaults();
+  const MapOptions o = small(scratch("memory_stop"));
+  const MapResult m = compute_map(settings(config), o.selection, o.grid, 1,
+                                  [](std::size_t done) { return done >= 10; });
+  EXPECT_FALSE(m.complete());
+  EXPECT_EQ(m.line_done[0], 1);  // 8 poses a line: the first line is whole, the second is not
+  EXPECT_EQ(m.line_done[1], 0);
+}
+
 TEST(Map, InterruptedThenResumedEqualsUninterrupted) {
   const auto whole = scratch("whole"), parts = scratch("parts");
   const MapRun a = run(small(whole, 2));
