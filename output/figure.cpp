@@ -800,11 +800,11 @@ void draw_panel(Canvas& c, const LineChartPanel& panel, const Box& cell, const S
     }
     LineStyle ls{s.line, col, {}};
     if (ser.dashed) ls.dash = {4 * s.line, 3 * s.line};
-    c.polyline(px, ls);
+    if (ser.lines) c.polyline(px, ls);
     for (const auto& p : px) draw_marker(c, p, ser.marker, s.tick_font * 0.3, col);
     all_points.insert(all_points.end(), px.begin(), px.end());
     // Sample points along the segments so the legend avoids lines, not only markers.
-    for (std::size_t i = 1; i < px.size(); ++i) {
+    for (std::size_t i = 1; ser.lines && i < px.size(); ++i) {
       for (int j = 1; j < 8; ++j) all_points.push_back(px[i - 1] + (px[i] - px[i - 1]) * (j / 8.0));
     }
     if (!ser.label.empty()) {

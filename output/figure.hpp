@@ -74,6 +74,7 @@ struct LineSeries {
   std::optional<Rgb> color;  // unset: qualitative palette by series index
   Marker marker = Marker::circle;
   bool dashed = false;
+  bool lines = true;  // false: markers only (a scatter plot)
 };
 
 struct Axis {
