@@ -17,6 +17,7 @@
 #include "io/csv.hpp"
 #include "io/files.hpp"
 #include "io/summary.hpp"
+#include "jobs/design.hpp"
 #include "jobs/map.hpp"
 #include "jobs/progress.hpp"
 #include "jobs/runner.hpp"
@@ -168,6 +169,243 @@ std::vector<StudyValue> study_values(const Config& config, const std::string& ke
   return out;
 }
 
+StudyDesign single_key_design(const std::string& key, const std::vector<StudyValue>& values,
+                              bool scaled) {
+  StudyDesign d;
+  d.kind = scaled ? "scale" : "values";
+  d.keys = {key};
+  d.varied = 1;
+  d.levels = {values.size()};
+  for (const auto& v : values) d.points.push_back({{v.text}, {v.number}, v.multiplier});
+  return d;
+}
+
+namespace {
+
+// An unknown key: Config names the nearest valid one.
+void check_known(const Config& config, const std::string& key, const std::string& option) {
+  const auto& k = Config::keys();
+  if (std::find(k.begin(), k.end(), key) != k.end()) return;
+  Config probe = config;
+  set_as(probe, key, "0", option);
+  throw ConfigError(option + ": unknown key " + key + "; `stiffmap config` lists the keys");
+}
+
+bool is_integer_key(const Config& config, const std::string& key) {
+  return std::holds_alternative<std::int64_t>(config.get(key));
+}
+
+void check_numeric(const Config& config, const std::string& key, const std::string& option,
+                   const std::string& fix) {
+  if (std::holds_alternative<std::string>(config.get(key)))
+    throw std::invalid_argument(option + ": " + key + " = \"" + config.text(key) +
+                                "\" is not a number; " + fix);
+}
+
+// The text a number is run with: integer keys rounded, others exactly (shortest round trip).
+std::string number_text(const Config& config, const std::string& key, double value) {
+  if (is_integer_key(config, key)) return std::to_string(std::llround(value));
+  return format_double(value);
+}
+
+StudyTie parse_tie(const Config& config, const std::string& tie,
+                   const std::vector<std::string>& keys) {
+  const std::string option = "--tie " + tie;
+  const std::string form =
+      "; give --tie A=B or --tie A=F*B (A follows F times B), e.g. --tie "
+      "links.l4.I_mm4=links.l2.I_mm4";
+  const auto eq = tie.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == tie.size())
+    throw std::invalid_argument(option + ": expected A=B or A=F*B" + form);
+  StudyTie t;
+  t.key = tie.substr(0, eq);
+  std::string rhs = tie.substr(eq + 1);
+  if (const auto star = rhs.find('*'); star != std::string::npos) {
+    const std::string f = rhs.substr(0, star);
+    if (!parse_double(f, t.factor))
+      throw std::invalid_argument(option + ": the factor \"" + f + "\" is not a finite number" +
+                                  form);
+    rhs = rhs.substr(star + 1);
+  }
+  t.source = rhs;
+  check_known(config, t.key, option);
+  check_known(config, t.source, option);
+  const std::string fix = "a tie sets numbers only";
+  check_numeric(config, t.key, option, fix);
+  check_numeric(config, t.source, option, fix);
+  if (t.key == t.source)
+    throw std::invalid_argument(option + ": a key cannot follow itself" + form);
+  if (std::find(keys.begin(), keys.end(), t.key) != keys.end())
+    throw std::invalid_argument(option + ": " + t.key +
+                                " is already varied or tied; a key follows one rule, drop "
+                                "its --param or its other --tie");
+  return t;
+}
+
+void parse_range(const std::string& range, const std::string& key, double& a, double& b) {
+  const auto parts = split(range, ':');
+  if (parts.size() != 2 || !parse_double(parts[0], a) || !parse_double(parts[1], b) || !(a < b))
+    throw std::invalid_argument(
+        "--range " + range + " (--param " + key +
+        "): expected A:B with finite numbers A < B, e.g. --range 1000:3000");
+}
+
+}  // namespace
+
+StudyDesign study_design(const Config& config, const StudyDesignSpec& spec) {
+  if (spec.params.empty())
+    throw std::invalid_argument(
+        "--param: no key to study; give --param KEY --values a,b,c (repeatable: a full "
+        "factorial) or --param KEY --range A:B with --samples N");
+  const bool ranged = std::any_of(spec.params.begin(), spec.params.end(),
+                                  [](const StudyParamSpec& p) { return !p.range.empty(); });
+  StudyDesign d;
+  for (const auto& p : spec.params) {
+    if (std::find(d.keys.begin(), d.keys.end(), p.key) != d.keys.end())
+      throw std::invalid_argument("--param " + p.key +
+                                  ": given twice; give each key once, with all its values");
+    d.keys.push_back(p.key);
+  }
+  d.keys.clear();
+  const bool single = spec.params.size() == 1 && !ranged && spec.ties.empty() && spec.samples < 0 &&
+                      spec.design.empty() && !spec.seed_given;
+  if (single) {
+    const auto& p = spec.params[0];
+    return single_key_design(p.key, study_values(config, p.key, p.values, p.scale),
+                             !p.scale.empty());
+  }
+  for (const auto& p : spec.params) {
+    const int given = !p.values.empty() + !p.scale.empty() + !p.range.empty();
+    if (given != 1)
+      throw std::invalid_argument("--param " + p.key +
+                                  ": give exactly one of --values a,b,c, --scale A:B:N or "
+                                  "--range A:B right after it, e.g. --param " +
+                                  p.key + " --values 1,2");
+  }
+  if (ranged) {
+    for (const auto& p : spec.params)
+      if (p.range.empty())
+        throw std::invalid_argument(
+            "--param " + p.key +
+            ": --values/--scale cannot be mixed with --range in one study; "
+            "give every key a --range (a sampled design) or every key --values (a factorial)");
+    if (spec.samples < 0)
+      throw std::invalid_argument(
+          "--range: give the number of design points with --samples N, "
+          "e.g. --samples 16");
+    if (spec.samples < 1 || spec.samples > 100000)
+      throw std::invalid_argument("--samples " + std::to_string(spec.samples) +
+                                  ": expected a whole count from 1 to 100000, e.g. --samples 16");
+    d.kind = spec.design.empty() ? "lhs" : spec.design;
+    if (d.kind != "lhs" && d.kind != "sobol")
+      throw std::invalid_argument("--design " + spec.design +
+                                  ": expected lhs (Latin hypercube) or sobol");
+    if (d.kind == "sobol" && spec.params.size() > sobol_max_dims())
+      throw std::invalid_argument("--design sobol: " + std::to_string(spec.params.size()) +
+                                  " keys, at most " + std::to_string(sobol_max_dims()) +
+                                  " are tabulated; use --design lhs");
+    if (d.kind == "sobol" && spec.seed_given)
+      throw std::invalid_argument(
+          "--seed: the Sobol sequence here is not scrambled and takes no seed; drop --seed, or "
+          "use --design lhs");
+    d.samples = spec.samples;
+    d.seed = spec.seed;
+  } else {
+    if (spec.samples >= 0 || !spec.design.empty() || spec.seed_given)
+      throw std::invalid_argument(
+          std::string(spec.samples >= 0      ? "--samples"
+                      : !spec.design.empty() ? "--design"
+                                             : "--seed") +
+          ": only with --range A:B keys (a sampled design); a --values design runs every "
+          "combination");
+    d.kind = "factorial";
+  }
+  // The varied keys, and their levels or ranges.
+  std::vector<std::vector<StudyValue>> levels;
+  for (const auto& p : spec.params) {
+    const std::string option = "--param " + p.key;
+    check_known(config, p.key, option);
+    if (ranged) {
+      double a = 0, b = 0;
+      parse_range(p.range, p.key, a, b);
+      check_numeric(config, p.key, "--range " + p.range + " (" + option + ")",
+                    "sample it with --values instead");
+      d.ranges.push_back({a, b});
+    } else {
+      levels.push_back(study_values(config, p.key, p.values, p.scale));
+      d.levels.push_back(levels.back().size());
+    }
+    d.keys.push_back(p.key);
+  }
+  d.varied = d.keys.size();
+  for (const auto& tie : spec.ties) {
+    d.ties.push_back(parse_tie(config, tie, d.keys));
+    d.tie_text.push_back(tie);
+    d.keys.push_back(d.ties.back().key);
+  }
+  // The points' varied values.
+  std::vector<std::vector<std::string>> texts;
+  std::vector<std::vector<double>> numbers;
+  if (ranged) {
+    const auto unit = d.kind == "lhs"
+                          ? latin_hypercube(static_cast<std::size_t>(d.samples), d.varied, d.seed)
+                          : sobol_points(static_cast<std::size_t>(d.samples), d.varied);
+    for (const auto& u : unit) {
+      std::vector<std::string> t;
+      for (std::size_t k = 0; k < d.varied; ++k)
+        t.push_back(number_text(config, d.keys[k],
+                                d.ranges[k][0] + u[k] * (d.ranges[k][1] - d.ranges[k][0])));
+      texts.push_back(t);
+    }
+  } else {
+    for (const auto& idx : factorial_indices(d.levels)) {
+      std::vector<std::string> t;
+      for (std::size_t k = 0; k < d.varied; ++k) t.push_back(levels[k][idx[k]].text);
+      texts.push_back(t);
+    }
+  }
+  if (texts.empty())
+    throw std::invalid_argument("--param: the design has no points; give each key a value");
+  // Apply every point, its ties, and check the whole configuration.
+  for (std::size_t n = 0; n < texts.size(); ++n) {
+    Config c = config;
+    StudyPoint pt;
+    pt.text = texts[n];
+    pt.multiplier = kNaN;
+    const auto where = [&] {
+      std::string w = "design point " + std::to_string(n + 1) + " (";
+      for (std::size_t k = 0; k < pt.text.size(); ++k)
+        w += (k ? ", " : "") + d.keys[k] + " = " + pt.text[k];
+      return w + ")";
+    };
+    for (std::size_t k = 0; k < d.varied; ++k) {
+      const std::string option =
+          ranged ? "--range " + spec.params[k].range + " (--param " + d.keys[k] + ") at " + where()
+                 : "--param " + d.keys[k];
+      set_as(c, d.keys[k], pt.text[k], option);
+    }
+    for (std::size_t k = 0; k < d.ties.size(); ++k) {
+      const StudyTie& t = d.ties[k];
+      const std::string text = number_text(c, t.key, t.factor * c.number(t.source));
+      pt.text.push_back(text);
+      set_as(c, t.key, text, "--tie " + d.tie_text[k] + " at " + where());
+    }
+    try {
+      (void)settings(c);
+    } catch (const ConfigError& e) {
+      throw ConfigError(where() + ": " + e.what() +
+                        "; change the --values/--range/--tie so that every point is allowed");
+    }
+    for (const auto& t : pt.text) {
+      double x = kNaN;
+      if (!parse_double(t, x)) x = kNaN;
+      pt.number.push_back(x);
+    }
+    d.points.push_back(std::move(pt));
+  }
+  return d;
+}
+
 nlohmann::json study_metrics(const MapResult& map, const nlohmann::json& timing_us) {
   nlohmann::json m;
   std::size_t reachable = 0;
@@ -251,35 +489,165 @@ nlohmann::json study_metrics(const MapResult& map, const nlohmann::json& timing_
   return m;
 }
 
+namespace {
+
+nlohmann::json design_json(const StudyDesign& d) {
+  nlohmann::json j;
+  j["kind"] = d.kind;
+  j["keys"] = d.keys;
+  j["varied"] = d.varied;
+  nlohmann::json ties = nlohmann::json::array();
+  for (const auto& t : d.ties)
+    ties.push_back({{"key", t.key}, {"source", t.source}, {"factor", t.factor}});
+  j["ties"] = ties;
+  if (d.kind == "factorial") j["levels"] = d.levels;
+  if (d.kind == "lhs" || d.kind == "sobol") {
+    j["ranges"] = d.ranges;
+    j["samples"] = d.samples;
+  }
+  if (d.kind == "lhs") j["seed"] = d.seed;
+  nlohmann::json points = nlohmann::json::array();
+  for (const auto& p : d.points) points.push_back(p.text);
+  j["points"] = points;
+  return j;
+}
+
+std::string folder_name(const StudyDesign& d, std::size_t k) {
+  char folder[40];
+  if (d.single_key())
+    std::snprintf(folder, sizeof folder, "value_%02zu", k + 1);
+  else
+    std::snprintf(folder, sizeof folder, "point_%04zu", k + 1);
+  return folder;
+}
+
+// --resume: the folder must hold this study (design, grid, configuration).
+void check_resume(const fs::path& dir, const Config& config, const StudyDesign& d,
+                  const StudyOptions& o) {
+  const fs::path path = dir / "summary.json";
+  if (!fs::exists(path))
+    throw std::invalid_argument("--resume: " + path.string() +
+                                " does not exist; run without --resume first");
+  nlohmann::json s;
+  try {
+    s = nlohmann::json::parse(read_file(path.string()));
+  } catch (const std::exception& e) {
+    throw std::invalid_argument("--resume: " + path.string() + " is not a study summary (" +
+                                e.what() + "); run without --resume into another --out");
+  }
+  nlohmann::json values = nlohmann::json::array();
+  for (const auto& p : d.points) values.push_back(p.text[0]);
+  const bool same_design = d.single_key() ? s.value("key", "") == d.keys[0] &&
+                                                s.value("values", nlohmann::json()) == values &&
+                                                s.value("mode", "") == d.kind
+                                          : s.value("design", nlohmann::json()) == design_json(d);
+  const nlohmann::json grid = {{"spec", o.grid_spec},
+                               {"nx", o.grid.x_mm.size()},
+                               {"ny", o.grid.y_mm.size()},
+                               {"x_mm", o.grid.x_mm},
+                               {"y_mm", o.grid.y_mm}};
+  if (!same_design || s.value("grid", nlohmann::json()) != grid ||
+      s.value("configuration_toml", "") != config.to_toml())
+    throw std::invalid_argument("--resume: " + o.out_dir +
+                                " holds another study (design, grid or configuration); give the "
+                                "same options as the interrupted run, or another --out");
+}
+
+}  // namespace
+
 StudyOutcome run_study(const Config& config, const StudyOptions& o) {
-  if (o.values.empty()) throw std::invalid_argument("--values/--scale: no values to study");
+  const StudyDesign d =
+      o.design.points.empty() ? single_key_design(o.key, o.values, o.scaled) : o.design;
+  if (d.points.empty()) throw std::invalid_argument("--values/--scale: no values to study");
   const auto t_start = Clock::now();
   const fs::path dir(o.out_dir);
   const int threads = threads_for(o.threads);
   const std::vector<std::string> metrics = metric_columns();
-  std::vector<std::string> cols = {"index", "key", "value", "multiplier", "folder"};
+  std::vector<std::string> cols;
+  if (d.single_key())
+    cols = {"index", "key", "value", "multiplier", "folder"};
+  else {
+    cols = {"index", "folder"};
+    cols.insert(cols.end(), d.keys.begin(), d.keys.end());
+  }
   cols.insert(cols.end(), metrics.begin(), metrics.end());
 
+  if (o.resume) check_resume(dir, config, d, o);
   StudyOutcome out;
-  out.values = o.values.size();
+  out.values = d.points.size();
   io::make_output_dir(o.out_dir);
   InterruptGuard guard;
   std::string csv = csv_header(cols) + "\n";
   nlohmann::json rows = nlohmann::json::array();
-  for (std::size_t k = 0; k < o.values.size(); ++k) {
+  // study.csv and summary.json (the manifest --resume checks), rewritten after every point.
+  const auto write_files = [&](bool complete) {
+    nlohmann::json summary;
+    summary["complete"] = complete;
+    if (d.single_key()) {
+      summary["key"] = d.keys[0];
+      summary["mode"] = d.kind;
+      summary["base_value"] = config.get(d.keys[0]).index() == 2
+                                  ? nlohmann::json(config.text(d.keys[0]))
+                                  : nlohmann::json(config.number(d.keys[0]));
+      nlohmann::json vals = nlohmann::json::array();
+      for (const auto& v : d.points) vals.push_back(v.text[0]);
+      summary["values"] = vals;
+      summary["values_done"] = out.values_done;
+    } else {
+      summary["design"] = design_json(d);
+      nlohmann::json base = nlohmann::json::object();
+      for (const auto& key : d.keys)
+        base[key] = config.get(key).index() == 2 ? nlohmann::json(config.text(key))
+                                                 : nlohmann::json(config.number(key));
+      summary["base_values"] = base;
+      summary["points_done"] = out.values_done;
+    }
+    summary["grid"] = {{"spec", o.grid_spec},
+                       {"nx", o.grid.x_mm.size()},
+                       {"ny", o.grid.y_mm.size()},
+                       {"x_mm", o.grid.x_mm},
+                       {"y_mm", o.grid.y_mm}};
+    summary["results"] = rows;
+    summary["configuration_toml"] = config.to_toml();
+    summary["environment"] = environment(threads);
+    summary["run"] = {{"seconds", std::chrono::duration<double>(Clock::now() - t_start).count()}};
+    summary["units"] = {
+        {"err_*_rel",
+         "|relative error| of the lumped model against FE over the reachable poses: max, mean "
+         "and RMS of |(lumped - fe) / fe| (f1, f2: the FE modes paired with lumped f1, f2; "
+         "deflection as in map.csv)"},
+        {"fe_*_local_first_frac",
+         "fraction of the poses with FE results whose lowest FE mode is paired with no lumped "
+         "mode (a local mode)"},
+        {"fe_*_f1_not_lowest_frac",
+         "fraction of the poses with a paired f1 whose lowest FE mode is not f1's counterpart "
+         "(a local mode, or lumped modes whose FE counterparts swap order)"},
+        {"fe_*_min_local_over_f1_ratio",
+         "min over poses of (lowest FE mode paired with no lumped mode) / (FE counterpart of f1), "
+         "over the poses where such a mode is among the fe.modes computed (local_ratio_poses)"},
+        {"*_us_median", "microseconds per pose and variant, median over the poses (map's timing)"}};
+    write_file_atomically((dir / "study.csv").string(), csv);
+    write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
+    return summary;
+  };
+  write_files(false);
+  for (std::size_t k = 0; k < d.points.size(); ++k) {
     if (InterruptGuard::requested() || (o.stop && o.stop(k))) {
       out.interrupted = true;
       break;
     }
-    const StudyValue& v = o.values[k];
+    const StudyPoint& v = d.points[k];
     Config c = config;
-    c.set(o.key, v.text);
+    for (std::size_t j = 0; j < d.keys.size(); ++j) c.set(d.keys[j], v.text[j]);
     const Settings s = settings(c);
-    char folder[32];
-    std::snprintf(folder, sizeof folder, "value_%02zu", k + 1);
-    if (o.progress)
-      std::fprintf(stderr, "stiffmap study: value %zu of %zu: %s = %s\n", k + 1, o.values.size(),
-                   o.key.c_str(), v.text.c_str());
+    const std::string folder = folder_name(d, k);
+    if (o.progress) {
+      std::string what;
+      for (std::size_t j = 0; j < d.keys.size(); ++j)
+        what += (j ? ", " : "") + d.keys[j] + " = " + v.text[j];
+      std::fprintf(stderr, "stiffmap study: %s %zu of %zu: %s\n",
+                   d.single_key() ? "value" : "design point", k + 1, d.points.size(), what.c_str());
+    }
     MapOptions mo;
     mo.grid = o.grid;
     mo.grid_spec = o.grid_spec;
@@ -289,19 +657,47 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
     mo.figures = false;
     mo.keep_records = true;
     if (o.stop) mo.stop = [&](std::size_t) { return o.stop(k); };
-    const MapOutcome r = run_map(c, s, mo);
+    MapOutcome r;
+    bool done = false;
+    if (o.resume && fs::exists(dir / folder / "summary.json")) {
+      // An earlier run's map of this point: kept when it reads back checked (map --resume reads
+      // and verifies every row before touching the folder), finished when it was cut short.
+      mo.resume = true;
+      try {
+        r = run_map(c, s, mo);
+        done = true;
+      } catch (const std::exception& e) {
+        if (o.progress)
+          std::fprintf(stderr, "stiffmap study: %s is not reusable (%s); computing it again\n",
+                       folder.c_str(), e.what());
+        mo.resume = false;
+      }
+    }
+    if (!done) r = run_map(c, s, mo);
     if (!r.complete) {
       out.interrupted = true;
       break;
     }
     nlohmann::json m = study_metrics(r.map, r.summary.value("timing_us", nlohmann::json::object()));
-    nlohmann::json row = {{"index", k + 1},
-                          {"key", o.key},
-                          {"value", v.text},
-                          {"multiplier", json_number(v.multiplier)},
-                          {"folder", folder}};
-    std::string line = std::to_string(k + 1) + "," + o.key + "," + v.text + "," +
-                       format_double(v.multiplier) + "," + folder;
+    nlohmann::json row;
+    std::string line = std::to_string(k + 1) + ",";
+    if (d.single_key()) {
+      row = {{"index", k + 1},
+             {"key", d.keys[0]},
+             {"value", v.text[0]},
+             {"multiplier", json_number(v.multiplier)},
+             {"folder", folder}};
+      line += d.keys[0] + "," + v.text[0] + "," + format_double(v.multiplier) + "," + folder;
+    } else {
+      row = {{"index", k + 1}, {"folder", folder}};
+      line += folder;
+      nlohmann::json point = nlohmann::json::object();
+      for (std::size_t j = 0; j < d.keys.size(); ++j) {
+        point[d.keys[j]] = v.text[j];
+        line += "," + v.text[j];
+      }
+      row["point"] = point;
+    }
     for (const auto& col : metrics) {
       row[col] = m[col];
       line += ',';
@@ -310,55 +706,26 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
     csv += line + "\n";
     rows.push_back(row);
     ++out.values_done;
+    if (out.values_done < d.points.size()) write_files(false);
   }
-  out.complete = out.values_done == o.values.size();
+  out.complete = out.values_done == d.points.size();
   out.interrupted = out.interrupted || InterruptGuard::requested();
   out.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
-
-  nlohmann::json summary;
-  summary["complete"] = out.complete;
-  summary["key"] = o.key;
-  summary["mode"] = o.scaled ? "scale" : "values";
-  summary["base_value"] = config.get(o.key).index() == 2 ? nlohmann::json(config.text(o.key))
-                                                         : nlohmann::json(config.number(o.key));
-  nlohmann::json vals = nlohmann::json::array();
-  for (const auto& v : o.values) vals.push_back(v.text);
-  summary["values"] = vals;
-  summary["values_done"] = out.values_done;
-  summary["grid"] = {{"spec", o.grid_spec},
-                     {"nx", o.grid.x_mm.size()},
-                     {"ny", o.grid.y_mm.size()},
-                     {"x_mm", o.grid.x_mm},
-                     {"y_mm", o.grid.y_mm}};
-  summary["results"] = rows;
-  summary["configuration_toml"] = config.to_toml();
-  summary["environment"] = environment(threads);
-  summary["run"] = {{"seconds", out.seconds}};
-  summary["units"] = {
-      {"err_*_rel",
-       "|relative error| of the lumped model against FE over the reachable poses: max, mean "
-       "and RMS of |(lumped - fe) / fe| (f1, f2: the FE modes paired with lumped f1, f2; "
-       "deflection as in map.csv)"},
-      {"fe_*_local_first_frac",
-       "fraction of the poses with FE results whose lowest FE mode is paired with no lumped "
-       "mode (a local mode)"},
-      {"fe_*_f1_not_lowest_frac",
-       "fraction of the poses with a paired f1 whose lowest FE mode is not f1's counterpart "
-       "(a local mode, or lumped modes whose FE counterparts swap order)"},
-      {"fe_*_min_local_over_f1_ratio",
-       "min over poses of (lowest FE mode paired with no lumped mode) / (FE counterpart of f1), "
-       "over the poses where such a mode is among the fe.modes computed (local_ratio_poses)"},
-      {"*_us_median", "microseconds per pose and variant, median over the poses (map's timing)"}};
-  write_file_atomically((dir / "study.csv").string(), csv);
+  nlohmann::json summary = write_files(out.complete);
   out.files.push_back((dir / "study.csv").string());
-  write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
   out.files.push_back((dir / "summary.json").string());
+  // An earlier run's figures would not match these files.
+  for (const char* f : {"study.png", "study_pairs.png"}) fs::remove(dir / f);
   if (out.complete && o.figures && !rows.empty()) {
-    plots::StudyAxis axis{o.key, {}, o.scaled, o.grid.size()};
-    for (const auto& v : o.values) axis.values.push_back(v.number);
-    for (auto& f : plots::write_study_figure(dir.string(), axis, rows)) out.files.push_back(f);
-  } else if (!out.complete) {
-    fs::remove(dir / "study.png");  // an earlier run's figure would not match these files
+    plots::StudyDesignAxes axes;
+    axes.keys = d.keys;
+    axes.varied = d.varied;
+    axes.factorial = d.kind == "factorial" || d.single_key();
+    axes.scaled = d.kind == "scale";
+    axes.levels = d.levels;
+    axes.poses = o.grid.size();
+    for (const auto& p : d.points) axes.values.push_back(p.number);
+    for (auto& f : plots::write_study_figures(dir.string(), axes, rows)) out.files.push_back(f);
   }
   out.summary = std::move(summary);
   return out;

@@ -1,6 +1,8 @@
 #include "plots/study_figure.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -112,6 +114,156 @@ std::vector<std::string> write_study_figure(const std::string& dir, const StudyA
   const auto p = fs::path(dir) / "study.png";
   output::save_figure(f, p);
   return {p.string()};
+}
+
+namespace {
+
+double metric(const nlohmann::json& r, const std::string& c) {
+  return r.contains(c) && r[c].is_number() ? r[c].get<double>() : kNaN;
+}
+
+struct Metric {
+  const char* column;
+  const char* title;
+  const char* label;
+  bool log;
+};
+// The passive chain's headline metrics (study.csv has both variants).
+const Metric kMetrics[] = {
+    {"fe_passive_f1_median_hz", "FE f1, median over poses", "f1 (Hz)", false},
+    {"err_passive_f1_max_abs_rel", "lumped f1 against FE, worst pose",
+     "max |relative error| (ratio)", true},
+    {"err_passive_deflection_max_abs_rel", "lumped deflection against FE, worst pose",
+     "max |relative error| (ratio)", true},
+    {"fe_passive_local_first_frac", "poses whose lowest FE mode is local", "fraction of poses",
+     false},
+    {"fe_passive_min_local_over_f1_ratio", "lowest local FE mode over FE f1",
+     "min f_local / f1 (ratio)", true},
+    {"fe_passive_us_median", "FE cost, median over poses", "µs per pose", true},
+};
+
+bool all_finite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+// Logarithmic when every value is positive and they span a decade or more.
+bool log_axis(const std::vector<double>& v) {
+  if (v.empty() || !all_finite(v)) return false;
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return *lo > 0 && *hi >= 10 * *lo;
+}
+
+std::string two_key_lines(const std::string& dir, const StudyDesignAxes& o,
+                          const nlohmann::json& rows) {
+  using output::Axis;
+  using output::LineChartPanel;
+  using output::LineSeries;
+  const std::size_t n1 = o.levels[0], n2 = o.levels[1];
+  std::vector<double> x1;
+  for (std::size_t i = 0; i < n1; ++i) x1.push_back(o.values[i * n2][0]);
+  const bool numeric = all_finite(x1);
+  if (!numeric)
+    for (std::size_t i = 0; i < n1; ++i) x1[i] = static_cast<double>(i + 1);
+  const Axis ax{numeric ? o.keys[0] : o.keys[0] + " (level number, see study.csv)",
+                numeric && log_axis(x1),
+                {},
+                {}};
+  const output::Marker markers[4] = {output::Marker::circle, output::Marker::square,
+                                     output::Marker::triangle, output::Marker::diamond};
+  std::vector<output::Panel> panels;
+  char letter = 'a';
+  for (const Metric& m : kMetrics) {
+    LineChartPanel p;
+    p.title = std::string("(") + letter++ + ") " + m.title;
+    p.x = ax;
+    p.y = Axis{m.label, m.log, {}, {}};
+    for (std::size_t j = 0; j < n2; ++j) {
+      LineSeries s;
+      const std::size_t first = j;  // row of (level 0 of key 1, level j of key 2)
+      const double v2 = first < o.values.size() ? o.values[first][1] : kNaN;
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%g", v2);
+      s.label = o.keys[1] + " = " + (std::isfinite(v2) ? std::string(buf) : std::to_string(j + 1));
+      s.marker = markers[j % 4];
+      s.dashed = j >= 4;
+      s.x = x1;
+      for (std::size_t i = 0; i < n1; ++i) s.y.push_back(metric(rows[i * n2 + j], m.column));
+      p.series.push_back(s);
+    }
+    panels.push_back(p);
+  }
+  output::Figure f;
+  f.width = 2400;
+  f.height = 1400;
+  f.columns = 3;
+  f.font_scale = 0.85;
+  f.title = "Study of " + o.keys[0] + " x " + o.keys[1] + " over " + std::to_string(o.poses) +
+            " poses (passive chain)";
+  f.panels = panels;
+  const auto path = fs::path(dir) / "study.png";
+  output::save_figure(f, path);
+  return path.string();
+}
+
+std::string pairs(const std::string& dir, const StudyDesignAxes& o, const nlohmann::json& rows) {
+  using output::Axis;
+  using output::LineChartPanel;
+  using output::LineSeries;
+  const Metric* shown[3] = {&kMetrics[1], &kMetrics[0], &kMetrics[4]};
+  std::vector<output::Panel> panels;
+  for (const Metric* m : shown)
+    for (std::size_t k = 0; k < o.varied; ++k) {
+      LineChartPanel p;
+      p.title = std::string(m->title);
+      LineSeries s;
+      s.lines = false;
+      s.color = output::Rgb{0, 114, 178};
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        s.x.push_back(o.values[r][k]);
+        s.y.push_back(metric(rows[r], m->column));
+      }
+      p.x = Axis{o.keys[k], log_axis(s.x), {}, {}};
+      p.y = Axis{m->label, m->log, {}, {}};
+      p.series.push_back(s);
+      panels.push_back(p);
+    }
+  output::Figure f;
+  f.columns = static_cast<int>(o.varied);
+  f.width = static_cast<int>(std::min<std::size_t>(8, o.varied)) * 700;
+  f.height = 1500;
+  f.font_scale = 0.8;
+  f.title = "Study over " + std::to_string(o.varied) + " keys, " + std::to_string(rows.size()) +
+            " design points of " + std::to_string(o.poses) + " poses (passive chain)";
+  f.panels = panels;
+  const auto path = fs::path(dir) / "study_pairs.png";
+  output::save_figure(f, path);
+  return path.string();
+}
+
+}  // namespace
+
+std::vector<std::string> write_study_figures(const std::string& dir, const StudyDesignAxes& o,
+                                             const nlohmann::json& rows) {
+  if (rows.empty()) return {};
+  if (o.varied == 1) {
+    std::vector<std::size_t> order(rows.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    if (!o.factorial)
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return o.values[a][0] < o.values[b][0];
+      });
+    StudyAxis axis{o.keys[0], {}, o.scaled, o.poses};
+    nlohmann::json sorted = nlohmann::json::array();
+    for (std::size_t k : order) {
+      axis.values.push_back(o.values[k][0]);
+      sorted.push_back(rows[k]);
+    }
+    return write_study_figure(dir, axis, sorted);
+  }
+  if (o.varied == 2 && o.factorial && o.levels.size() == 2 &&
+      o.levels[0] * o.levels[1] == rows.size())
+    return {two_key_lines(dir, o, rows)};
+  return {pairs(dir, o, rows)};
 }
 
 }  // namespace stiffmap::plots
