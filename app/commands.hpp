@@ -1,8 +1,14 @@
 #pragma once
 #include <string>
+#include <vector>
 
 #include "compare/evaluate.hpp"
 #include "io/config.hpp"
+#include "jobs/study.hpp"
+
+namespace CLI {
+class Option;
+}
 
 namespace stiffmap::app {
 
@@ -80,9 +86,11 @@ struct ConvergeArgs {
 };
 
 struct StudyArgs {
-  std::string param;
-  std::string values;  // "a,b,c"
-  std::string scale;   // "A:B:N", N log-spaced multipliers of the current value
+  // Each --param with the --values/--scale/--range that goes with it, the ties, --samples,
+  // --design, --seed.
+  jobs::StudyDesignSpec spec;
+  bool resume = false;
+  std::string error;  // an option out of place, found while pairing them (exit 2)
   std::string region = "-250:250,450:650";
   double step_mm = 10;
   std::string grid;  // NXxNY; overrides step_mm when given
@@ -94,7 +102,16 @@ struct StudyArgs {
 int run_converge(const io::Config& config, const compare::Settings& settings,
                  const ConvergeArgs& args);
 
-// `stiffmap study`: one configuration key swept, the map's error statistics per value.
+// Pairs each --param with the --values/--scale/--range given after it (before it, too, when
+// there is one --param), in command-line order; returns an error message, empty when fine.
+std::string pair_study_params(const std::vector<CLI::Option*>& order,
+                              const std::vector<std::string>& params,
+                              const std::vector<std::string>& values,
+                              const std::vector<std::string>& scales,
+                              const std::vector<std::string>& ranges,
+                              std::vector<jobs::StudyParamSpec>& out);
+
+// `stiffmap study`: configuration keys swept, the map's error statistics per design point.
 int run_study(const io::Config& config, const compare::Settings& settings, const StudyArgs& args);
 
 // `stiffmap render DIR`: redraw the figures of a map folder.

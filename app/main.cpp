@@ -203,13 +203,42 @@ int main(int argc, char** argv) {
   app::StudyArgs study;
   auto* study_cmd = cli.add_subcommand(
       "study",
-      "sweep one configuration key, map both models per value: study.csv, summary.json, "
-      "study.png");
-  study_cmd->add_option("--param", study.param, "configuration key swept, e.g. material.E_GPa")
-      ->required();
-  study_cmd->add_option("--values", study.values, "values of the key, e.g. 60,69,80");
-  study_cmd->add_option("--scale", study.scale,
-                        "A:B:N: N log-spaced multipliers of the key's current value, A to B");
+      "sweep configuration keys (one, a full factorial, a Latin hypercube or Sobol design), "
+      "map both models per design point: study.csv, summary.json, study.png");
+  std::vector<std::string> study_params, study_values, study_scales, study_ranges;
+  study_cmd
+      ->add_option("--param", study_params,
+                   "configuration key swept, e.g. material.E_GPa; repeatable, each followed by "
+                   "its --values, --scale or --range")
+      ->required()
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  study_cmd->add_option("--values", study_values, "values of the key, e.g. 60,69,80")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  study_cmd
+      ->add_option("--scale", study_scales,
+                   "A:B:N: N log-spaced multipliers of the key's current value, A to B")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  study_cmd
+      ->add_option("--range", study_ranges,
+                   "A:B: the key sampled between A and B (with --samples, --design)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  study_cmd->add_option("--samples", study.spec.samples,
+                        "design points of a --range design (Latin hypercube or Sobol)");
+  study_cmd->add_option("--design", study.spec.design, "lhs (default) or sobol, with --range");
+  auto* seed_opt =
+      study_cmd->add_option("--seed", study.spec.seed, "seed of the Latin hypercube (default 1)");
+  study_cmd
+      ->add_option("--tie", study.spec.ties,
+                   "A=B or A=F*B: key A follows F times key B at every design point "
+                   "(repeatable), e.g. links.l4.I_mm4=links.l2.I_mm4")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  study_cmd->add_flag("--resume", study.resume,
+                      "keep the design points already finished in --out, finish the rest");
   study_cmd->add_option("--region", study.region, "rectangle mapped, XMIN:XMAX,YMIN:YMAX in mm")
       ->capture_default_str();
   study_cmd->add_option("--step", study.step_mm, "grid step in mm (both ends included)")
@@ -285,7 +314,12 @@ int main(int argc, char** argv) {
     }
     if (map_cmd->parsed()) return app::run_map(config, settings, map);
     if (converge_cmd->parsed()) return app::run_converge(config, settings, converge);
-    if (study_cmd->parsed()) return app::run_study(config, settings, study);
+    if (study_cmd->parsed()) {
+      study.spec.seed_given = seed_opt->count() > 0;
+      study.error = app::pair_study_params(study_cmd->parse_order(), study_params, study_values,
+                                           study_scales, study_ranges, study.spec.params);
+      return app::run_study(config, settings, study);
+    }
     if (render_cmd->parsed()) return app::run_render(render);
   } catch (const std::exception& e) {
     std::cerr << "stiffmap: error: " << e.what() << "\n";
