@@ -43,9 +43,7 @@ int run_budget(const io::Config& config, const compare::Settings& settings,
     (void)jobs::threads_for(args.threads);
     if (o.ladder.size() < 2)
       throw std::invalid_argument("--steps " + args.steps + ": give two rungs at least");
-    if (!(args.checkpoint_s >= 0.01 && args.checkpoint_s <= 3600))
-      throw std::invalid_argument("--checkpoint " + io::format_double(args.checkpoint_s) +
-                                  ": seconds between checkpoints, from 0.01 to 3600");
+    check_checkpoint(args.checkpoint_s);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap budget: error: " << e.what() << "\n";
     return kExitBadInput;

@@ -46,6 +46,12 @@ compare::Selection parse_selection(const std::string& models, const std::string&
   return s;
 }
 
+void check_checkpoint(double seconds) {
+  if (!(seconds >= 0.01 && seconds <= 3600))
+    throw std::invalid_argument("--checkpoint " + io::format_double(seconds) +
+                                ": seconds between checkpoints, from 0.01 to 3600");
+}
+
 int run_map(const io::Config& config, const compare::Settings& settings, const MapArgs& args) {
   jobs::MapOptions o;
   try {
@@ -53,9 +59,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
     o.selection = parse_selection(args.models, args.variants);
     o.selection.fe_error = o.selection.fe && !args.no_fe_error;
     (void)jobs::threads_for(args.threads);
-    if (!(args.checkpoint_s >= 0.01 && args.checkpoint_s <= 3600))
-      throw std::invalid_argument("--checkpoint " + io::format_double(args.checkpoint_s) +
-                                  ": seconds between checkpoints, from 0.01 to 3600");
+    check_checkpoint(args.checkpoint_s);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap map: error: " << e.what() << "\n";
     return kExitBadInput;

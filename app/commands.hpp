@@ -31,6 +31,8 @@ struct PointArgs {
 // "--model lumped,fe" and "--variant passive,no_passive" (each also "both") as a selection.
 // Throws std::invalid_argument naming the option, the value and what is allowed.
 compare::Selection parse_selection(const std::string& models, const std::string& variants);
+// --checkpoint: seconds between checkpoints, 0.01 to 3600; throws std::invalid_argument.
+void check_checkpoint(double seconds);
 
 struct ExportCcxArgs {
   double x_mm = 0;

@@ -4,10 +4,10 @@
 
 #include "io/budget_table.hpp"
 #include "io/columns.hpp"
-#include "io/config.hpp"
 #include "io/csv.hpp"
 #include "io/csv_reader.hpp"
 #include "io/files.hpp"
+#include "io/map_folder.hpp"
 
 namespace stiffmap::io {
 namespace {
@@ -54,14 +54,7 @@ BudgetManifest read_budget_manifest(const std::string& dir) {
     throw ReadError(sp + ": its checkpoint of " + std::to_string(f.lines) +
                     " grid lines does not fit its grid of " + std::to_string(f.grid.y_mm.size()) +
                     ": the file was damaged");
-  try {
-    Config config = Config::defaults();
-    config.load_string(f.configuration_toml, sp);
-    f.settings = settings(config);
-  } catch (const ConfigError& e) {
-    throw ReadError(sp + ": its configuration_toml is not a valid configuration (" + e.what() +
-                    "): the file was damaged or edited");
-  }
+  f.settings = stored_settings(f.configuration_toml, sp);
   return f;
 }
 

@@ -48,28 +48,7 @@ std::string note_of(const BudgetRecord& b) {
 
 BudgetTable::BudgetTable(std::vector<compare::Rung> ladder) : ladder_(std::move(ladder)) {
   auto& c = columns_;
-  c.push_back(value(
-      "x_mm", "mm", [](const BudgetRecord& b) { return b.x_mm; },
-      [](BudgetRecord& b, double x) { b.x_mm = x; }));
-  c.push_back(value(
-      "y_mm", "mm", [](const BudgetRecord& b) { return b.y_mm; },
-      [](BudgetRecord& b, double x) { b.y_mm = x; }));
-  c.push_back(computed_column<BudgetRecord>(
-      "reachable", "1", ColumnKind::Derived,
-      [](const BudgetRecord& b) { return b.reason == mechanism::Reason::Reachable ? 1.0 : 0.0; }));
-  Col reason;
-  reason.name = "reason";
-  reason.kind = ColumnKind::Text;
-  reason.text = [](const BudgetRecord& b) { return std::string(mechanism::to_key(b.reason)); };
-  reason.set_text = [](BudgetRecord& b, const std::string& t) {
-    for (int k = 0; k < mechanism::kReasonCount; ++k)
-      if (mechanism::to_key(static_cast<mechanism::Reason>(k)) == t) {
-        b.reason = static_cast<mechanism::Reason>(k);
-        return;
-      }
-    throw ReadError("\"" + t + "\" is not a reason key");
-  };
-  c.push_back(reason);
+  append_pose_columns(c);
 
   for (Variant v : compare::kVariants) {
     const int vi = static_cast<int>(v), n = compare::pose_dofs(v);

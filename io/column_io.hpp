@@ -7,8 +7,39 @@
 
 #include "io/columns.hpp"
 #include "io/csv.hpp"
+#include "mechanism/reason.hpp"
 
 namespace stiffmap::io {
+
+// x_mm, y_mm (values), reachable (derived) and reason (text): the first columns of every table
+// of poses, for any Record with x_mm, y_mm and reason.
+template <class Record>
+void append_pose_columns(std::vector<Column<Record>>& c) {
+  for (double Record::*m : {&Record::x_mm, &Record::y_mm}) {
+    Column<Record> v;
+    v.name = m == &Record::x_mm ? "x_mm" : "y_mm";
+    v.unit = "mm";
+    v.get = [m](const Record& r) { return r.*m; };
+    v.set = [m](Record& r, double x) { r.*m = x; };
+    c.push_back(std::move(v));
+  }
+  c.push_back(computed_column<Record>("reachable", "1", ColumnKind::Derived, [](const Record& r) {
+    return r.reason == mechanism::Reason::Reachable ? 1.0 : 0.0;
+  }));
+  Column<Record> reason;
+  reason.name = "reason";
+  reason.kind = ColumnKind::Text;
+  reason.text = [](const Record& r) { return std::string(mechanism::to_key(r.reason)); };
+  reason.set_text = [](Record& r, const std::string& t) {
+    for (int k = 0; k < mechanism::kReasonCount; ++k)
+      if (mechanism::to_key(static_cast<mechanism::Reason>(k)) == t) {
+        r.reason = static_cast<mechanism::Reason>(k);
+        return;
+      }
+    throw ReadError("\"" + t + "\" is not a reason key");
+  };
+  c.push_back(std::move(reason));
+}
 
 template <class Record>
 std::string cell_text(const Column<Record>& c, const Record& r) {

@@ -300,28 +300,7 @@ void read_note(PoseRecord& p, const std::string& note) {
 
 MapTable::MapTable(const compare::Selection& s, int fe_modes, double L) : selection_(s) {
   auto& c = columns_;
-  c.push_back(value(
-      "x_mm", "mm", [](const PoseRecord& r) { return r.x_mm; },
-      [](PoseRecord& r, double x) { r.x_mm = x; }));
-  c.push_back(value(
-      "y_mm", "mm", [](const PoseRecord& r) { return r.y_mm; },
-      [](PoseRecord& r, double x) { r.y_mm = x; }));
-  c.push_back(derived("reachable", "1", ColumnKind::Derived, [](const PoseRecord& r) {
-    return r.reason == mechanism::Reason::Reachable ? 1.0 : 0.0;
-  }));
-  Col reason;
-  reason.name = "reason";
-  reason.kind = ColumnKind::Text;
-  reason.text = [](const PoseRecord& r) { return std::string(mechanism::to_key(r.reason)); };
-  reason.set_text = [](PoseRecord& r, const std::string& t) {
-    for (int k = 0; k < mechanism::kReasonCount; ++k)
-      if (mechanism::to_key(static_cast<mechanism::Reason>(k)) == t) {
-        r.reason = static_cast<mechanism::Reason>(k);
-        return;
-      }
-    throw ReadError("\"" + t + "\" is not a reason key");
-  };
-  c.push_back(reason);
+  append_pose_columns(c);
   for (auto m : kModels)
     for (auto v : kVariants)
       if (s.has(m, v)) {

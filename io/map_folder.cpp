@@ -51,6 +51,17 @@ std::string line_text(const std::string& file, std::size_t line) {
 
 }  // namespace
 
+compare::Settings stored_settings(const std::string& toml, const std::string& file) {
+  try {
+    Config config = Config::defaults();
+    config.load_string(toml, file);
+    return settings(config);
+  } catch (const ConfigError& e) {
+    throw ReadError(file + ": its configuration_toml is not a valid configuration (" + e.what() +
+                    "): the file was damaged or edited");
+  }
+}
+
 MapManifest read_map_manifest(const std::string& dir_name) {
   const fs::path dir(dir_name);
   const std::string sp = (dir / "summary.json").string();
@@ -79,14 +90,7 @@ MapManifest read_map_manifest(const std::string& dir_name) {
     throw ReadError(sp + ": its checkpoint of " + std::to_string(f.checkpoint.lines) +
                     " grid lines does not fit its grid of " + std::to_string(f.grid.y_mm.size()) +
                     ": the file was damaged");
-  try {
-    Config config = Config::defaults();
-    config.load_string(f.configuration_toml, sp);
-    f.settings = settings(config);
-  } catch (const ConfigError& e) {
-    throw ReadError(sp + ": its configuration_toml is not a valid configuration (" + e.what() +
-                    "): the file was damaged or edited");
-  }
+  f.settings = stored_settings(f.configuration_toml, sp);
   return f;
 }
 

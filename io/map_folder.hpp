@@ -29,6 +29,10 @@ struct MapManifest {
   Checkpoint checkpoint;  // complete: every line
 };
 
+// The settings of a configuration stored in a summary (`file`, for messages). Throws ReadError
+// when it is not a valid configuration.
+compare::Settings stored_settings(const std::string& configuration_toml, const std::string& file);
+
 // summary.json of `dir`. Throws ReadError naming the file and the cause.
 MapManifest read_map_manifest(const std::string& dir);
 
