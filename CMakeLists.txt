@@ -13,6 +13,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 option(STIFFMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(STIFFMAP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(STIFFMAP_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; see scripts/fuzz)" OFF)
+option(STIFFMAP_MPI "Split map and study over MPI ranks (cluster/) when CMake finds MPI" ON)
 option(STIFFMAP_PYTHON "Build the Python module (python/) when Python's development files and pybind11 are found" ON)
 
 find_package(Eigen3 3.4 REQUIRED CONFIG)
@@ -47,6 +48,19 @@ if(STIFFMAP_PYTHON AND NOT STIFFMAP_FUZZ)
     message(STATUS "stiffmap: Python module on (Python ${Python_VERSION}, pybind11 ${pybind11_VERSION})")
   else()
     message(STATUS "stiffmap: Python module off (needs python3-dev and pybind11-dev; scripts/install-deps)")
+  endif()
+endif()
+
+# MPI (cluster/, docs/cluster.md): only when found; without it everything else builds and tests
+# as before, and a run started by mpirun with several ranks is refused.
+set(STIFFMAP_WITH_MPI OFF)
+if(STIFFMAP_MPI AND NOT STIFFMAP_FUZZ)
+  find_package(MPI QUIET COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(STIFFMAP_WITH_MPI ON)
+    message(STATUS "stiffmap: MPI on (${MPI_CXX_LIBRARY_VERSION_STRING})")
+  else()
+    message(STATUS "stiffmap: MPI off (needs libopenmpi-dev; scripts/install-deps)")
   endif()
 endif()
 
@@ -100,6 +114,9 @@ add_subdirectory(compare)
 add_subdirectory(io)
 add_subdirectory(plots)
 add_subdirectory(jobs)
+if(STIFFMAP_WITH_MPI)
+  add_subdirectory(cluster)
+endif()
 add_subdirectory(app)
 
 # The CMake package: find_package(stiffmap) gives stiffmap::fem, stiffmap::lumped, ... with their

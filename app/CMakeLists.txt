@@ -1,4 +1,8 @@
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(stiffmap ${app_sources})
 target_link_libraries(stiffmap PRIVATE jobs CLI11::CLI11 stiffmap_warnings)
+if(STIFFMAP_WITH_MPI)
+  target_link_libraries(stiffmap PRIVATE cluster)
+  target_compile_definitions(stiffmap PRIVATE STIFFMAP_HAVE_MPI)
+endif()
 install(TARGETS stiffmap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -70,6 +70,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
   o.resume = args.resume;
   o.figures = !args.no_figures;
   o.checkpoint_seconds = args.checkpoint_s;
+  o.ranks = args.ranks;
   jobs::MapOutcome r;
   try {
     r = jobs::run_map(config, settings, o);

@@ -4,6 +4,7 @@
 
 #include "compare/evaluate.hpp"
 #include "io/config.hpp"
+#include "jobs/ranks.hpp"
 #include "jobs/study.hpp"
 
 namespace CLI {
@@ -55,6 +56,7 @@ struct MapArgs {
   bool no_figures = false;
   bool no_fe_error = false;
   double checkpoint_s = 2;
+  jobs::Ranks* ranks = nullptr;  // an MPI run's ranks; null: one process
 };
 
 struct BudgetArgs {
@@ -97,7 +99,8 @@ struct StudyArgs {
   double step_mm = 10;
   std::string grid;  // NXxNY; overrides step_mm when given
   std::string out = "results/study";
-  int threads = 0;  // 0 = all cores
+  int threads = 0;               // 0 = all cores
+  jobs::Ranks* ranks = nullptr;  // an MPI run's ranks; null: one process
 };
 
 // `stiffmap converge`: FE mesh convergence and cost against the lumped model.

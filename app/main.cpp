@@ -9,6 +9,14 @@
 
 #include "app/commands.hpp"
 #include "io/config.hpp"
+#include "jobs/ranks.hpp"
+
+#ifdef STIFFMAP_HAVE_MPI
+#include <memory>
+#include <sstream>
+
+#include "cluster/mpi_ranks.hpp"
+#endif
 
 #if defined(__linux__) && defined(__GLIBC__)
 #include <malloc.h>
@@ -64,8 +72,14 @@ void tune_malloc() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  tune_malloc();
+// Whether this process was started as one of several ranks (mpirun -n N, srun).
+bool several_ranks_launched() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+    if (const char* n = std::getenv(v); n && std::atoi(n) > 1) return true;
+  return false;
+}
+
+int run(int argc, char** argv, jobs::Ranks* ranks) {
   CLI::App cli{
       "stiffmap: stiffness and natural frequencies of the 2RSS+PPaP parallel manipulator over "
       "its workspace,\nwith the lumped model of the paper and a beam finite-element reference.\n"
@@ -312,6 +326,10 @@ int main(int argc, char** argv) {
       }
       return app::run_export_ccx(config, settings, ccx);
     }
+    // Of an MPI run's ranks, only rank 0 runs a command that is not split over them.
+    if (ranks && !ranks->root() && !map_cmd->parsed() && !study_cmd->parsed()) return app::kExitOk;
+    map.ranks = ranks;
+    study.ranks = ranks;
     if (map_cmd->parsed()) return app::run_map(config, settings, map);
     if (converge_cmd->parsed()) return app::run_converge(config, settings, converge);
     if (study_cmd->parsed()) {
@@ -326,4 +344,35 @@ int main(int argc, char** argv) {
     return app::kExitFailure;
   }
   return app::kExitFailure;
+}
+
+int main(int argc, char** argv) {
+  tune_malloc();
+#ifdef STIFFMAP_HAVE_MPI
+  std::unique_ptr<cluster::MpiRanks> ranks;
+  try {
+    ranks = cluster::launch(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "stiffmap: error: " << e.what() << "\n";
+    return app::kExitFailure;
+  }
+  if (!ranks) return run(argc, argv, nullptr);
+  // Rank 0 speaks for the run: the others' messages reach it through their reports.
+  std::ostringstream messages;
+  std::streambuf* const err = ranks->root() ? nullptr : std::cerr.rdbuf(messages.rdbuf());
+  std::streambuf* const out = ranks->root() ? nullptr : std::cout.rdbuf(nullptr);
+  const int status = run(argc, argv, ranks.get());
+  if (err) std::cerr.rdbuf(err);
+  if (out) std::cout.rdbuf(out);
+  std::string failure = messages.str();
+  while (!failure.empty() && failure.back() == '\n') failure.pop_back();
+  return ranks->end(status, failure);
+#else
+  if (several_ranks_launched()) {
+    std::cerr << "stiffmap: error: started as one of several MPI ranks, but this build has no MPI "
+                 "(install libopenmpi-dev, scripts/install-deps, and build again)\n";
+    return app::kExitFailure;
+  }
+  return run(argc, argv, nullptr);
+#endif
 }

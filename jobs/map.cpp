@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -9,6 +10,7 @@
 #include "io/append_file.hpp"
 #include "io/columns.hpp"
 #include "io/csv.hpp"
+#include "io/csv_reader.hpp"
 #include "io/files.hpp"
 #include "io/map_folder.hpp"
 #include "io/summary.hpp"
@@ -55,6 +57,87 @@ io::MapManifest resume_manifest(const fs::path& dir, const std::string& config_t
                                 " holds results of another grid or model selection; use the "
                                 "same --region/--step/--grid/--model/--variant, or another --out");
   return m;
+}
+
+// A line as another rank sends it: its map.csv and timings.csv rows. (The centre pose's FE shape
+// stays there: modes.png solves that pose again, as `render` does.)
+std::string encode_line(const Line& l) {
+  ByteWriter w;
+  w.text(l.csv);
+  w.text(l.timing_csv);
+  return std::move(w.bytes());
+}
+
+// The rows come back as records through the column tables that write them, as a resumed map's
+// rows do, so that rank 0's statistics and figures see exactly what the files hold.
+Line decode_line(const std::string& bytes, std::size_t iy, std::size_t nx,
+                 const io::MapTable& table, const io::TimingTable& ttable) {
+  ByteReader r(bytes);
+  Line l;
+  l.csv = r.text();
+  l.timing_csv = r.text();
+  const std::string what = "grid line " + std::to_string(iy) + " from another rank";
+  const auto rows_of = [&](const std::string& text, auto read) {
+    std::FILE* f = fmemopen(const_cast<char*>(text.data()), text.size(), "rb");
+    if (!f) throw std::runtime_error(what + ": cannot read it");
+    io::CsvReader csv(what, f);
+    std::vector<std::string> cells;
+    while (csv.next(cells)) read(cells, csv.line());
+  };
+  rows_of(l.csv, [&](const std::vector<std::string>& cells, std::size_t line) {
+    l.poses.push_back(table.read(cells, what, line));
+  });
+  rows_of(l.timing_csv, [&](const std::vector<std::string>& cells, std::size_t line) {
+    l.timing.push_back(ttable.read(cells, what, line));
+  });
+  if (l.poses.size() != nx || l.timing.size() != nx)
+    throw std::runtime_error(what + ": " + std::to_string(l.poses.size()) + " rows, not " +
+                             std::to_string(nx));
+  return l;
+}
+
+// Another rank's part of a map: the lines rank 0 hands it, computed and sent back; no file.
+MapOutcome run_map_elsewhere(const compare::Settings& settings, const MapOptions& o, int threads,
+                             const io::MapTable& table, const io::TimingTable& ttable) {
+  std::string failures;
+  if (!o.ranks->start("", failures))
+    throw std::invalid_argument("another rank refused the input; rank 0 says why");
+  const std::size_t nx = o.grid.x_mm.size(), ny = o.grid.y_mm.size();
+  std::vector<char> done(ny, 0);
+  RunOptions ro;
+  ro.threads = threads;
+  ro.progress = false;
+  ro.what = "stiffmap map";
+  ro.take = [&] { return o.ranks->take(); };
+  MapOutcome out;
+  out.poses = o.grid.size();
+  try {
+    const RunStats run = run_units<Worker>(
+        ny, nx, done, ro, [&] { return Worker{compare::Evaluator(settings, o.selection)}; },
+        [&](Worker& w, std::size_t iy, StepContext& step) {
+          Line l;
+          if (!compute_line(
+                  w.evaluator, o.grid, iy, l.poses, [&] { return step.proceed(); },
+                  [&](std::size_t) { step.stepped(); }))
+            return false;
+          for (std::size_t ix = 0; ix < nx; ++ix) {
+            l.csv += table.row(l.poses[ix]);
+            l.csv += '\n';
+            l.timing_csv +=
+                ttable.row(l.poses[ix].x_mm, l.poses[ix].y_mm, compare::timing_of(l.poses[ix]));
+            l.timing_csv += '\n';
+          }
+          o.ranks->send(iy, encode_line(l));
+          return true;
+        });
+    out.poses_computed = run.steps;
+    out.interrupted = run.interrupted;
+  } catch (const std::exception& e) {
+    o.ranks->finish(e.what());
+    throw;
+  }
+  o.ranks->finish("");
+  return out;
 }
 
 }  // namespace
@@ -138,6 +221,8 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   map.line_done.assign(ny, 0);
   const io::MapTable table(o.selection, compare::fe_mode_columns(settings), map.error_length());
   const io::TimingTable ttable(o.selection);
+  Ranks* const ranks = o.ranks && o.ranks->size() > 1 ? o.ranks : nullptr;
+  if (ranks && !ranks->root()) return run_map_elsewhere(settings, o, threads, table, ttable);
   io::MapStatistics stats(o.selection, compare::fe_mode_columns(settings), map.error_length());
   std::optional<plots::MapFields> fields;
   if (o.figures) fields.emplace(settings, o.selection, o.grid);
@@ -172,6 +257,10 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
     keep = r.end;
     out.recovered = r.dropped;
   }
+  if (ranks) {
+    std::string failures;
+    if (!ranks->start("", failures)) throw std::invalid_argument(failures);
+  }
   io::make_output_dir(o.out_dir);
 
   const auto manifest = [&](bool complete, std::uint64_t map_bytes, std::uint64_t timing_bytes) {
@@ -203,25 +292,55 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   };
   checkpoint();
 
-  OrderedLines<Line> lines(
-      next_line, 2 * static_cast<std::size_t>(threads) + 2, [&](std::size_t iy, Line& l) {
-        map_file.append(l.csv);
-        timing_file.append(l.timing_csv);
-        if (l.centre_shape) {
-          if (fields) fields->centre_shape = l.centre_shape;
-          map.centre_shape = std::move(l.centre_shape);
-        }
-        absorb(iy, l.poses, l.timing);
-        if (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() >=
-            o.checkpoint_seconds)
-          checkpoint();
-      });
+  const std::size_t all_threads =
+      static_cast<std::size_t>(threads) * static_cast<std::size_t>(ranks ? ranks->size() : 1);
+  OrderedLines<Line> lines(next_line, 2 * all_threads + 2, [&](std::size_t iy, Line& l) {
+    map_file.append(l.csv);
+    timing_file.append(l.timing_csv);
+    if (l.centre_shape) {
+      if (fields) fields->centre_shape = l.centre_shape;
+      map.centre_shape = std::move(l.centre_shape);
+    }
+    absorb(iy, l.poses, l.timing);
+    if (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() >=
+        o.checkpoint_seconds)
+      checkpoint();
+  });
 
   RunOptions ro;
   ro.threads = threads;
   ro.progress = o.progress;
   ro.what = "stiffmap map";
   ro.stop = o.stop;
+  std::function<void(std::size_t)> progress_elsewhere;
+  std::string failures_elsewhere;
+  std::size_t poses_elsewhere = 0;
+  if (ranks) {
+    std::vector<std::size_t> todo;
+    for (std::size_t iy = 0; iy < ny; ++iy)
+      if (!map.line_done[iy]) todo.push_back(iy);
+    ranks->serve(
+        todo,
+        [&](std::size_t iy, std::string&& bytes) {
+          if (iy >= ny)
+            throw std::runtime_error("another rank sent grid line " + std::to_string(iy) + " of " +
+                                     std::to_string(ny));
+          lines.put_now(iy, decode_line(bytes, iy, nx, table, ttable));
+          poses_elsewhere += nx;
+          if (progress_elsewhere) progress_elsewhere(nx);
+        },
+        [&] { return InterruptGuard::requested() || (o.stop && o.stop(0)); });
+    ro.take = [&] { return ranks->take(); };
+    ro.progress_elsewhere = [&](std::function<void(std::size_t)> add) {
+      progress_elsewhere = std::move(add);
+    };
+    ro.drain = [&] {
+      failures_elsewhere = ranks->finish("");
+      progress_elsewhere = nullptr;
+    };
+    const auto stop = ro.stop;
+    ro.stop = [ranks, stop](std::size_t n) { return ranks->failed() || (stop && stop(n)); };
+  }
   const RunStats run = run_units<Worker>(
       ny, nx, map.line_done, ro, [&] { return Worker{compare::Evaluator(settings, o.selection)}; },
       [&](Worker& w, std::size_t iy, StepContext& step) {
@@ -247,12 +366,16 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   // Lines finished past one an interrupt cut are not written: the files hold whole lines from
   // the first, which is what --resume continues from.
   lines.drop_pending();
+  if (!failures_elsewhere.empty()) {
+    checkpoint();
+    throw std::runtime_error(failures_elsewhere);
+  }
   std::fill(map.line_done.begin() + static_cast<long>(next_line), map.line_done.end(), 0);
   checkpoint();
 
   out.poses = o.grid.size();
   out.poses_written = next_line * nx;
-  out.poses_computed = run.steps;
+  out.poses_computed = run.steps + poses_elsewhere;
   out.complete = next_line == ny;
   out.interrupted = run.interrupted;
   nlohmann::json summary = manifest(out.complete, map_file.size(), timing_file.size());

@@ -10,6 +10,7 @@
 
 #include "compare/map_result.hpp"
 #include "io/config.hpp"
+#include "jobs/ranks.hpp"
 
 namespace stiffmap::jobs {
 
@@ -28,6 +29,9 @@ struct MapOptions {
   double checkpoint_seconds = 2;  // flush and fsync the files, and update the manifest
   // Asked between poses, besides SIGINT/SIGTERM: true stops the run as an interrupt would.
   std::function<bool(std::size_t poses_done)> stop;
+  // An MPI run (mpi/): grid lines handed out to every rank; rank 0 writes every file, the other
+  // ranks write nothing. Null: one process.
+  Ranks* ranks = nullptr;
 };
 
 struct MapOutcome {

@@ -29,13 +29,18 @@ class OrderedLines {
       written_.wait_for(lock, std::chrono::milliseconds(50));
     }
     pending_.emplace(iy, std::move(line));
-    while (!pending_.empty() && pending_.begin()->first == next_) {
-      write_(next_, pending_.begin()->second);
-      pending_.erase(pending_.begin());
-      ++next_;
-    }
+    flush();
     written_.notify_all();
     return true;
+  }
+
+  // Hands on line iy without waiting, however many lines are pending (lines that another rank
+  // computed: the thread receiving them must not block).
+  void put_now(std::size_t iy, Line line) {
+    std::unique_lock lock(mutex_);
+    pending_.emplace(iy, std::move(line));
+    flush();
+    written_.notify_all();
   }
 
   // Lines before it are written. After the run, lines past a gap are dropped.
@@ -43,6 +48,14 @@ class OrderedLines {
   void drop_pending() { pending_.clear(); }
 
  private:
+  void flush() {
+    while (!pending_.empty() && pending_.begin()->first == next_) {
+      write_(next_, pending_.begin()->second);
+      pending_.erase(pending_.begin());
+      ++next_;
+    }
+  }
+
   std::mutex mutex_;
   std::condition_variable written_;
   std::map<std::size_t, Line> pending_;

@@ -51,14 +51,16 @@ RunStats run_units(std::size_t units, std::size_t steps_per_unit, std::vector<ch
   for (std::size_t u = 0; u < units; ++u)
     if (!done[u]) todo.push_back(u);
   // More threads than units would only build workers that never run.
-  const int team =
-      static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(todo.size(), stats.threads)));
+  const int team = o.take ? stats.threads
+                          : static_cast<int>(std::max<std::size_t>(
+                                1, std::min<std::size_t>(todo.size(), stats.threads)));
 
   Progress progress(todo.size() * steps_per_unit, o.what, o.progress ? stderr : nullptr);
   InterruptGuard guard;
   std::string failure;
   std::atomic<std::size_t> units_done{0}, steps{0};
   std::atomic<bool> stopped{false}, failed{false};
+  if (o.progress_elsewhere) o.progress_elsewhere([&](std::size_t n) { progress.add(n); });
   const std::function<bool()> stop_now = [&] {
     if (failed) return true;
     if (o.stop && !stopped && o.stop(steps.load())) stopped = true;
@@ -76,12 +78,10 @@ RunStats run_units(std::size_t units, std::size_t steps_per_unit, std::vector<ch
       failed = true;
     }
     Context context(stop_now, progress, steps);
-#pragma omp for schedule(dynamic, 1)
-    for (std::size_t k = 0; k < todo.size(); ++k) {
-      if (!worker || stop_now()) continue;
+    const auto run_one = [&](std::size_t u) {
       try {
-        if (unit(worker, todo[k], context)) {
-          done[todo[k]] = 1;
+        if (unit(worker, u, context)) {
+          done[u] = 1;
           ++units_done;
         }
       } catch (const std::exception& e) {
@@ -89,9 +89,23 @@ RunStats run_units(std::size_t units, std::size_t steps_per_unit, std::vector<ch
         if (failure.empty()) failure = e.what();
         failed = true;
       }
+    };
+    if (o.take) {
+      while (worker && !stop_now()) {
+        std::optional<std::size_t> u;
+#pragma omp critical(runner_take)
+        u = o.take();
+        if (!u) break;
+        run_one(*u);
+      }
+    } else {
+#pragma omp for schedule(dynamic, 1)
+      for (std::size_t k = 0; k < todo.size(); ++k)
+        if (worker && !stop_now()) run_one(todo[k]);
     }
     if (worker) free_worker(worker);
   }
+  if (o.drain) o.drain();
   progress.finish();
   if (!failure.empty()) throw std::runtime_error(failure);
   stats.units_run = units_done.load();

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,13 @@ struct RunOptions {
   std::string what = "stiffmap";  // progress label
   // Asked between steps: true stops the run as an interrupt would. Argument: steps done.
   std::function<bool(std::size_t steps_done)> stop;
+  // Units from elsewhere (the ranks of an MPI run) instead of the not-done ones in order: each
+  // thread asks for its next unit until there is none.
+  std::function<std::optional<std::size_t>()> take;
+  // Called before the threads start, with a function that adds steps done elsewhere to the
+  // progress (valid until `drain` returns), and after they end, before the progress finishes.
+  std::function<void(std::function<void(std::size_t)>)> progress_elsewhere;
+  std::function<void()> drain;
 };
 
 // What a unit's function may ask while it runs.

@@ -1,0 +1,1 @@
+stiffmap_module(cluster DEPS jobs MPI::MPI_CXX)
