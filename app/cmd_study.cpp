@@ -73,6 +73,7 @@ int run_study(const io::Config& config, const compare::Settings&, const StudyArg
   o.threads = args.threads;
   o.out_dir = args.out;
   o.resume = args.resume;
+  o.ranks = args.ranks;
   jobs::StudyOutcome r;
   try {
     r = jobs::run_study(config, o);

@@ -1,6 +1,7 @@
 #include "jobs/study.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
@@ -9,6 +10,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <map>
+#include <mutex>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -16,6 +20,7 @@
 #include "compare/stats.hpp"
 #include "io/csv.hpp"
 #include "io/files.hpp"
+#include "io/map_folder.hpp"
 #include "io/summary.hpp"
 #include "jobs/design.hpp"
 #include "jobs/map.hpp"
@@ -553,6 +558,58 @@ void check_resume(const fs::path& dir, const Config& config, const StudyDesign& 
                                 "same options as the interrupted run, or another --out");
 }
 
+// The configuration of design point k.
+Config point_config(const Config& config, const StudyDesign& d, std::size_t k) {
+  Config c = config;
+  for (std::size_t j = 0; j < d.keys.size(); ++j) c.set(d.keys[j], d.points[k].text[j]);
+  return c;
+}
+
+// Another rank's part of a study: each design point rank 0 hands it mapped in a scratch folder of
+// its own, then sent back whole (map.csv, timings.csv, summary.json and the point's metrics);
+// nothing is written to --out.
+void run_study_elsewhere(const Config& config, const StudyDesign& d, const StudyOptions& o) {
+  std::string failures;
+  if (!o.ranks->start("", failures))
+    throw std::invalid_argument("another rank refused the input; rank 0 says why");
+  const fs::path scratch =
+      fs::temp_directory_path() / ("stiffmap-rank" + std::to_string(o.ranks->rank()) + "-" +
+                                   std::to_string(static_cast<long long>(getpid())));
+  try {
+    while (!InterruptGuard::requested()) {
+      const std::optional<std::size_t> k = o.ranks->take();
+      if (!k) break;
+      const Config c = point_config(config, d, *k);
+      MapOptions mo;
+      mo.grid = o.grid;
+      mo.grid_spec = o.grid_spec;
+      mo.threads = o.threads;
+      mo.out_dir = (scratch / folder_name(d, *k)).string();
+      mo.progress = false;
+      mo.figures = false;
+      mo.keep_records = true;
+      const MapOutcome r = run_map(c, settings(c), mo);
+      if (!r.complete) break;
+      const nlohmann::json m =
+          study_metrics(r.map, r.summary.value("timing_us", nlohmann::json::object()));
+      ByteWriter w;
+      for (const char* f : {"map.csv", "timings.csv", "summary.json"})
+        w.text(read_file((fs::path(mo.out_dir) / f).string()));
+      w.text(m.dump());
+      o.ranks->send(*k, w.bytes());
+      fs::remove_all(mo.out_dir);
+    }
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove_all(scratch, ec);
+    o.ranks->finish(e.what());
+    throw;
+  }
+  std::error_code ec;
+  fs::remove_all(scratch, ec);
+  o.ranks->finish("");
+}
+
 }  // namespace
 
 StudyOutcome run_study(const Config& config, const StudyOptions& o) {
@@ -572,9 +629,18 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   }
   cols.insert(cols.end(), metrics.begin(), metrics.end());
 
-  if (o.resume) check_resume(dir, config, d, o);
+  Ranks* const ranks = o.ranks && o.ranks->size() > 1 ? o.ranks : nullptr;
   StudyOutcome out;
   out.values = d.points.size();
+  if (ranks && !ranks->root()) {
+    run_study_elsewhere(config, d, o);
+    return out;
+  }
+  if (o.resume) check_resume(dir, config, d, o);
+  if (ranks) {
+    std::string failures;
+    if (!ranks->start("", failures)) throw std::invalid_argument(failures);
+  }
   io::make_output_dir(o.out_dir);
   InterruptGuard guard;
   std::string csv = csv_header(cols) + "\n";
@@ -630,18 +696,47 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
     write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
     return summary;
   };
-  write_files(false);
-  for (std::size_t k = 0; k < d.points.size(); ++k) {
-    if (InterruptGuard::requested() || (o.stop && o.stop(k))) {
-      out.interrupted = true;
-      break;
-    }
+  // A design point's map into `where` (resumed there when allowed and an earlier run left one):
+  // its study.csv line and summary row, or none when the map was interrupted.
+  struct PointDone {
+    nlohmann::json row;
+    std::string line;
+  };
+  const auto point_done = [&](std::size_t k, const nlohmann::json& m) {
     const StudyPoint& v = d.points[k];
-    Config c = config;
-    for (std::size_t j = 0; j < d.keys.size(); ++j) c.set(d.keys[j], v.text[j]);
-    const Settings s = settings(c);
     const std::string folder = folder_name(d, k);
-    if (o.progress) {
+    PointDone p;
+    p.line = std::to_string(k + 1) + ",";
+    if (d.single_key()) {
+      p.row = {{"index", k + 1},
+               {"key", d.keys[0]},
+               {"value", v.text[0]},
+               {"multiplier", json_number(v.multiplier)},
+               {"folder", folder}};
+      p.line += d.keys[0] + "," + v.text[0] + "," + format_double(v.multiplier) + "," + folder;
+    } else {
+      p.row = {{"index", k + 1}, {"folder", folder}};
+      p.line += folder;
+      nlohmann::json point = nlohmann::json::object();
+      for (std::size_t j = 0; j < d.keys.size(); ++j) {
+        point[d.keys[j]] = v.text[j];
+        p.line += "," + v.text[j];
+      }
+      p.row["point"] = point;
+    }
+    for (const auto& col : metrics) {
+      p.row[col] = m[col];
+      p.line += ',';
+      if (m[col].is_number()) p.line += format_double(m[col].get<double>());
+    }
+    return p;
+  };
+  const auto map_point = [&](std::size_t k, const fs::path& where, bool may_resume,
+                             bool progress) -> std::optional<nlohmann::json> {
+    const StudyPoint& v = d.points[k];
+    const Config c = point_config(config, d, k);
+    const Settings s = settings(c);
+    if (progress) {
       std::string what;
       for (std::size_t j = 0; j < d.keys.size(); ++j)
         what += (j ? ", " : "") + d.keys[j] + " = " + v.text[j];
@@ -652,14 +747,14 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
     mo.grid = o.grid;
     mo.grid_spec = o.grid_spec;
     mo.threads = o.threads;
-    mo.out_dir = (dir / folder).string();
-    mo.progress = o.progress;
+    mo.out_dir = where.string();
+    mo.progress = progress;
     mo.figures = false;
     mo.keep_records = true;
     if (o.stop) mo.stop = [&](std::size_t) { return o.stop(k); };
     MapOutcome r;
     bool done = false;
-    if (o.resume && fs::exists(dir / folder / "summary.json")) {
+    if (may_resume && fs::exists(where / "summary.json")) {
       // An earlier run's map of this point: kept when it reads back checked (map --resume reads
       // and verifies every row before touching the folder), finished when it was cut short.
       mo.resume = true;
@@ -667,46 +762,107 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
         r = run_map(c, s, mo);
         done = true;
       } catch (const std::exception& e) {
-        if (o.progress)
+        if (progress)
           std::fprintf(stderr, "stiffmap study: %s is not reusable (%s); computing it again\n",
-                       folder.c_str(), e.what());
+                       folder_name(d, k).c_str(), e.what());
         mo.resume = false;
       }
     }
     if (!done) r = run_map(c, s, mo);
-    if (!r.complete) {
-      out.interrupted = true;
-      break;
-    }
-    nlohmann::json m = study_metrics(r.map, r.summary.value("timing_us", nlohmann::json::object()));
-    nlohmann::json row;
-    std::string line = std::to_string(k + 1) + ",";
-    if (d.single_key()) {
-      row = {{"index", k + 1},
-             {"key", d.keys[0]},
-             {"value", v.text[0]},
-             {"multiplier", json_number(v.multiplier)},
-             {"folder", folder}};
-      line += d.keys[0] + "," + v.text[0] + "," + format_double(v.multiplier) + "," + folder;
-    } else {
-      row = {{"index", k + 1}, {"folder", folder}};
-      line += folder;
-      nlohmann::json point = nlohmann::json::object();
-      for (std::size_t j = 0; j < d.keys.size(); ++j) {
-        point[d.keys[j]] = v.text[j];
-        line += "," + v.text[j];
-      }
-      row["point"] = point;
-    }
-    for (const auto& col : metrics) {
-      row[col] = m[col];
-      line += ',';
-      if (m[col].is_number()) line += format_double(m[col].get<double>());
-    }
-    csv += line + "\n";
-    rows.push_back(row);
+    if (!r.complete) return std::nullopt;
+    return study_metrics(r.map, r.summary.value("timing_us", nlohmann::json::object()));
+  };
+  const auto add_point = [&](const PointDone& p) {
+    csv += p.line + "\n";
+    rows.push_back(p.row);
     ++out.values_done;
     if (out.values_done < d.points.size()) write_files(false);
+  };
+
+  if (!ranks) {
+    write_files(false);
+    for (std::size_t k = 0; k < d.points.size(); ++k) {
+      if (InterruptGuard::requested() || (o.stop && o.stop(k))) {
+        out.interrupted = true;
+        break;
+      }
+      const auto m = map_point(k, dir / folder_name(d, k), o.resume, o.progress);
+      if (!m) {
+        out.interrupted = true;
+        break;
+      }
+      add_point(point_done(k, *m));
+    }
+  } else {
+    write_files(false);
+    // Points finished out of order (on any rank), added to study.csv in design order.
+    std::mutex mutex;
+    std::map<std::size_t, PointDone> ready;
+    const auto finished = [&](std::size_t k, PointDone p) {
+      std::lock_guard lock(mutex);
+      ready.emplace(k, std::move(p));
+      while (!ready.empty() && ready.begin()->first == out.values_done) {
+        add_point(ready.begin()->second);
+        ready.erase(ready.begin());
+      }
+    };
+    // A finished map folder of an earlier run is checked here; the others are handed out.
+    std::vector<std::size_t> kept, todo;
+    for (std::size_t k = 0; k < d.points.size(); ++k) {
+      bool complete = false;
+      if (o.resume) {
+        try {
+          complete = read_map_manifest((dir / folder_name(d, k)).string()).complete;
+        } catch (const std::exception&) {
+        }
+      }
+      (complete ? kept : todo).push_back(k);
+    }
+    const auto stop_now = [&] { return InterruptGuard::requested() || (o.stop && o.stop(0)); };
+    ranks->serve(
+        todo,
+        [&](std::size_t k, std::string&& bytes) {
+          if (k >= d.points.size())
+            throw std::runtime_error("another rank sent design point " + std::to_string(k));
+          ByteReader r(bytes);
+          const std::string map_csv = r.text(), timings_csv = r.text(), summary = r.text();
+          const nlohmann::json m = nlohmann::json::parse(r.text());
+          const fs::path where = dir / folder_name(d, k);
+          fs::create_directories(where);
+          fs::remove(where / "summary.json");
+          write_file_atomically((where / "map.csv").string(), map_csv);
+          write_file_atomically((where / "timings.csv").string(), timings_csv);
+          write_file_atomically((where / "summary.json").string(), summary);  // the manifest: last
+          finished(k, point_done(k, m));
+          if (o.progress)
+            std::fprintf(stderr, "stiffmap study: design point %zu of %zu done by another rank\n",
+                         k + 1, d.points.size());
+        },
+        stop_now);
+    std::string failures;
+    try {
+      for (std::size_t k : kept) {
+        const auto m = map_point(k, dir / folder_name(d, k), true, o.progress);
+        if (!m) break;
+        finished(k, point_done(k, *m));
+      }
+      while (!stop_now() && !ranks->failed()) {
+        const std::optional<std::size_t> k = ranks->take();
+        if (!k) break;
+        const auto m = map_point(*k, dir / folder_name(d, *k), o.resume, o.progress);
+        if (!m) break;
+        finished(*k, point_done(*k, *m));
+      }
+    } catch (const std::exception& e) {
+      failures = ranks->finish("");
+      throw std::runtime_error(e.what() + (failures.empty() ? "" : "\n" + failures));
+    }
+    failures = ranks->finish("");
+    if (!failures.empty()) {
+      write_files(false);
+      throw std::runtime_error(failures);
+    }
+    out.interrupted = out.values_done < d.points.size();
   }
   out.complete = out.values_done == d.points.size();
   out.interrupted = out.interrupted || InterruptGuard::requested();

@@ -11,6 +11,7 @@
 #include "compare/grid.hpp"
 #include "compare/map_result.hpp"
 #include "io/config.hpp"
+#include "jobs/ranks.hpp"
 
 namespace stiffmap::jobs {
 
@@ -95,6 +96,9 @@ struct StudyOptions {
   bool resume = false;
   // Asked between values and between poses, besides SIGINT/SIGTERM: true stops the run.
   std::function<bool(std::size_t values_done)> stop;
+  // An MPI run (cluster/): design points handed out to every rank, each mapped whole on one rank
+  // with its threads; rank 0 writes every file. Null: one process.
+  Ranks* ranks = nullptr;
 };
 
 struct StudyOutcome {
