@@ -41,6 +41,7 @@ struct MpiRanks::Impl {
   std::atomic<bool> failed{false};
   std::string failures;  // rank 0: "rank R: message" lines
   bool started = false, served = false, finished = false, exhausted = false;
+  int taken = 0;
 
   void recv_text(int source, int tag, std::string& out) {
     MPI_Status st;
@@ -170,6 +171,10 @@ void MpiRanks::serve(std::vector<std::size_t> todo,
 
 std::optional<std::size_t> MpiRanks::take() {
   Impl& m = *impl_;
+  // Fault injection for the tests (tests/cluster): this rank fails on its second unit.
+  if (const char* f = std::getenv("STIFFMAP_TEST_FAIL_RANK");
+      f && std::atoi(f) == rank_ && m.taken++ > 0)
+    throw std::runtime_error("failure injected by STIFFMAP_TEST_FAIL_RANK");
   if (rank_ == 0) return m.hand_out();
   std::lock_guard lock(m.mpi);
   if (m.exhausted) return std::nullopt;

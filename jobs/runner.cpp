@@ -94,7 +94,13 @@ RunStats run_units(std::size_t units, std::size_t steps_per_unit, std::vector<ch
       while (worker && !stop_now()) {
         std::optional<std::size_t> u;
 #pragma omp critical(runner_take)
-        u = o.take();
+        try {
+          u = o.take();
+        } catch (const std::exception& e) {
+#pragma omp critical(runner_failure)
+          if (failure.empty()) failure = e.what();
+          failed = true;
+        }
         if (!u) break;
         run_one(*u);
       }

@@ -19,6 +19,16 @@ foreach(module fem mechanism lumped mesh output compare io plots jobs app)
   endif()
 endforeach()
 
+# MPI runs through mpirun (docs/cluster.md): only in a build with MPI.
+if(STIFFMAP_WITH_MPI)
+  add_executable(test_cluster ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_mpi_ranks.cpp)
+  target_link_libraries(test_cluster PRIVATE cluster GTest::gtest_main stiffmap_warnings)
+  target_compile_definitions(test_cluster PRIVATE STIFFMAP_BINARY="$<TARGET_FILE:stiffmap>"
+                             STIFFMAP_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  add_dependencies(test_cluster stiffmap)
+  gtest_discover_tests(test_cluster DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()
+
 # ParaView files read back with Python's xml module (docs/export.md). Debian's python3 first.
 find_program(STIFFMAP_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_program(STIFFMAP_PYTHON3 python3)
