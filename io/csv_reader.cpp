@@ -16,9 +16,6 @@ CsvReader::CsvReader(const std::string& path) : path_(path), buffer_(1 << 20) {
   if (!file_) throw ReadError("cannot read " + path + ": " + std::strerror(errno));
 }
 
-CsvReader::CsvReader(std::string name, std::FILE* file)
-    : path_(std::move(name)), file_(file), buffer_(1 << 16) {}
-
 CsvReader::~CsvReader() {
   if (file_) std::fclose(file_);
 }

@@ -13,8 +13,6 @@ class CsvReader {
  public:
   // Throws ReadError naming the file when it cannot be opened.
   explicit CsvReader(const std::string& path);
-  // An open stream (fmemopen'ed text, say), closed at the end; `name` in messages.
-  CsvReader(std::string name, std::FILE* file);
   ~CsvReader();
   CsvReader(const CsvReader&) = delete;
   CsvReader& operator=(const CsvReader&) = delete;

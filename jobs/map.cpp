@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -10,9 +9,9 @@
 #include "io/append_file.hpp"
 #include "io/columns.hpp"
 #include "io/csv.hpp"
-#include "io/csv_reader.hpp"
 #include "io/files.hpp"
 #include "io/map_folder.hpp"
+#include "io/record_bytes.hpp"
 #include "io/summary.hpp"
 #include "jobs/ordered_lines.hpp"
 #include "jobs/progress.hpp"
@@ -59,40 +58,31 @@ io::MapManifest resume_manifest(const fs::path& dir, const std::string& config_t
   return m;
 }
 
-// A line as another rank sends it: its map.csv and timings.csv rows. (The centre pose's FE shape
-// stays there: modes.png solves that pose again, as `render` does.)
+// A line as another rank sends it: its map.csv and timings.csv rows, to be appended as they are,
+// and its records, whole and exact, for rank 0's statistics and figures. (The centre pose's FE
+// shape stays there: modes.png solves that pose again, as `render` does.)
 std::string encode_line(const Line& l) {
-  ByteWriter w;
+  io::ByteWriter w;
   w.text(l.csv);
   w.text(l.timing_csv);
+  w.u64(l.poses.size());
+  for (const auto& p : l.poses) io::write_record(w, p);
   return std::move(w.bytes());
 }
 
-// The rows come back as records through the column tables that write them, as a resumed map's
-// rows do, so that rank 0's statistics and figures see exactly what the files hold.
-Line decode_line(const std::string& bytes, std::size_t iy, std::size_t nx,
-                 const io::MapTable& table, const io::TimingTable& ttable) {
-  ByteReader r(bytes);
+Line decode_line(const std::string& bytes, std::size_t iy, std::size_t nx) {
+  io::ByteReader r(bytes);
   Line l;
   l.csv = r.text();
   l.timing_csv = r.text();
-  const std::string what = "grid line " + std::to_string(iy) + " from another rank";
-  const auto rows_of = [&](const std::string& text, auto read) {
-    std::FILE* f = fmemopen(const_cast<char*>(text.data()), text.size(), "rb");
-    if (!f) throw std::runtime_error(what + ": cannot read it");
-    io::CsvReader csv(what, f);
-    std::vector<std::string> cells;
-    while (csv.next(cells)) read(cells, csv.line());
-  };
-  rows_of(l.csv, [&](const std::vector<std::string>& cells, std::size_t line) {
-    l.poses.push_back(table.read(cells, what, line));
-  });
-  rows_of(l.timing_csv, [&](const std::vector<std::string>& cells, std::size_t line) {
-    l.timing.push_back(ttable.read(cells, what, line));
-  });
-  if (l.poses.size() != nx || l.timing.size() != nx)
-    throw std::runtime_error(what + ": " + std::to_string(l.poses.size()) + " rows, not " +
-                             std::to_string(nx));
+  const std::uint64_t n = r.u64();
+  if (n != nx)
+    throw std::runtime_error("grid line " + std::to_string(iy) + " came with " + std::to_string(n) +
+                             " poses, not " + std::to_string(nx));
+  for (std::size_t ix = 0; ix < nx; ++ix) {
+    l.poses.push_back(io::read_record(r));
+    l.timing.push_back(compare::timing_of(l.poses.back()));
+  }
   return l;
 }
 
@@ -325,7 +315,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
           if (iy >= ny)
             throw std::runtime_error("another rank sent grid line " + std::to_string(iy) + " of " +
                                      std::to_string(ny));
-          lines.put_now(iy, decode_line(bytes, iy, nx, table, ttable));
+          lines.put_now(iy, decode_line(bytes, iy, nx));
           poses_elsewhere += nx;
           if (progress_elsewhere) progress_elsewhere(nx);
         },

@@ -4,11 +4,8 @@
 // ranks compute what they are given and send it back as bytes. A single-process run has no
 // Ranks object at all. The interface lives here so that jobs/ does not depend on MPI.
 #include <cstddef>
-#include <cstdint>
-#include <cstring>
 #include <functional>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -41,58 +38,6 @@ class Ranks {
   // rank 0; rank 0 waits until every rank has reported and returns their failures, one line each
   // ("rank R: message"), empty when none failed.
   virtual std::string finish(const std::string& failure) = 0;
-};
-
-// Results travel between ranks as bytes: sizes as 64-bit words, doubles as their bits.
-class ByteWriter {
- public:
-  void u64(std::uint64_t v) { raw(&v, sizeof v); }
-  void f64(double v) { raw(&v, sizeof v); }
-  void text(const std::string& s) {
-    u64(s.size());
-    bytes_ += s;
-  }
-  void raw(const void* p, std::size_t n) { bytes_.append(static_cast<const char*>(p), n); }
-  std::string& bytes() { return bytes_; }
-
- private:
-  std::string bytes_;
-};
-
-class ByteReader {
- public:
-  explicit ByteReader(const std::string& bytes) : bytes_(bytes) {}
-  std::uint64_t u64() {
-    std::uint64_t v;
-    raw(&v, sizeof v);
-    return v;
-  }
-  double f64() {
-    double v;
-    raw(&v, sizeof v);
-    return v;
-  }
-  std::string text() {
-    const std::uint64_t n = u64();
-    need(n);
-    std::string s = bytes_.substr(at_, n);
-    at_ += n;
-    return s;
-  }
-  void raw(void* p, std::size_t n) {
-    need(n);
-    std::memcpy(p, bytes_.data() + at_, n);
-    at_ += n;
-  }
-
- private:
-  void need(std::size_t n) const {
-    if (n > bytes_.size() - at_)
-      throw std::runtime_error("a message from another rank is cut short (" +
-                               std::to_string(bytes_.size()) + " bytes)");
-  }
-  const std::string& bytes_;
-  std::size_t at_ = 0;
 };
 
 }  // namespace stiffmap::jobs

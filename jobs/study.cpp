@@ -18,6 +18,7 @@
 
 #include "compare/errors.hpp"
 #include "compare/stats.hpp"
+#include "io/bytes.hpp"
 #include "io/csv.hpp"
 #include "io/files.hpp"
 #include "io/map_folder.hpp"
@@ -592,7 +593,7 @@ void run_study_elsewhere(const Config& config, const StudyDesign& d, const Study
       if (!r.complete) break;
       const nlohmann::json m =
           study_metrics(r.map, r.summary.value("timing_us", nlohmann::json::object()));
-      ByteWriter w;
+      io::ByteWriter w;
       for (const char* f : {"map.csv", "timings.csv", "summary.json"})
         w.text(read_file((fs::path(mo.out_dir) / f).string()));
       w.text(m.dump());
@@ -772,11 +773,18 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
     if (!r.complete) return std::nullopt;
     return study_metrics(r.map, r.summary.value("timing_us", nlohmann::json::object()));
   };
+  // study.csv and summary.json are rewritten whole: every point's would make a study of N points
+  // write O(N^2) bytes, so at most every 2 s (a resumed study re-reads the points' folders).
+  auto last_write = Clock::now();
   const auto add_point = [&](const PointDone& p) {
     csv += p.line + "\n";
     rows.push_back(p.row);
     ++out.values_done;
-    if (out.values_done < d.points.size()) write_files(false);
+    if (out.values_done < d.points.size() &&
+        std::chrono::duration<double>(Clock::now() - last_write).count() >= 2) {
+      write_files(false);
+      last_write = Clock::now();
+    }
   };
 
   if (!ranks) {
@@ -824,7 +832,7 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
         [&](std::size_t k, std::string&& bytes) {
           if (k >= d.points.size())
             throw std::runtime_error("another rank sent design point " + std::to_string(k));
-          ByteReader r(bytes);
+          io::ByteReader r(bytes);
           const std::string map_csv = r.text(), timings_csv = r.text(), summary = r.text();
           const nlohmann::json m = nlohmann::json::parse(r.text());
           const fs::path where = dir / folder_name(d, k);

@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "../app/cli_run.hpp"
-#include "jobs/ranks.hpp"
+#include "io/bytes.hpp"
 
 namespace {
 
@@ -195,17 +195,17 @@ TEST(Ranks, InterruptedOnTwoRanksThenResumedEqualsOneProcess) {
 }
 
 TEST(Bytes, RoundTripAndACutMessageIsRefused) {
-  stiffmap::jobs::ByteWriter w;
+  stiffmap::io::ByteWriter w;
   w.u64(42);
   w.f64(-0.1);
   w.text("map.csv rows\n");
   const std::string bytes = w.bytes();
-  stiffmap::jobs::ByteReader r(bytes);
+  stiffmap::io::ByteReader r(bytes);
   EXPECT_EQ(r.u64(), 42u);
   EXPECT_EQ(r.f64(), -0.1);
   EXPECT_EQ(r.text(), "map.csv rows\n");
   const std::string cut = bytes.substr(0, bytes.size() - 3);
-  stiffmap::jobs::ByteReader c(cut);
+  stiffmap::io::ByteReader c(cut);
   c.u64();
   c.f64();
   EXPECT_THROW(c.text(), std::runtime_error);
