@@ -12,7 +12,7 @@
 
 namespace stiffmap::io {
 
-void write_file_atomically(const std::string& path, const std::string& content) {
+void write_file_atomically(const std::string& path, const std::string& content, bool durable) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   std::string name = ".";
@@ -24,7 +24,7 @@ void write_file_atomically(const std::string& path, const std::string& content) 
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f) throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(errno));
     const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
-                    std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+                    std::fflush(f) == 0 && (!durable || ::fsync(::fileno(f)) == 0);
     std::fclose(f);
     if (!ok) {
       fs::remove(tmp);
@@ -37,6 +37,7 @@ void write_file_atomically(const std::string& path, const std::string& content) 
     fs::remove(tmp);
     throw std::runtime_error("cannot rename " + tmp.string() + " to " + path + ": " + ec.message());
   }
+  if (!durable) return;
   // The rename itself is durable only once the folder is synced.
   const std::string folder = target.has_parent_path() ? target.parent_path().string() : ".";
   const int d = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);

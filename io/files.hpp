@@ -4,8 +4,10 @@
 namespace stiffmap::io {
 
 // Writes `content` to `path` whole or not at all: a temporary file in the same folder,
-// flushed, then renamed over `path`. Throws std::runtime_error naming the path.
-void write_file_atomically(const std::string& path, const std::string& content);
+// flushed, then renamed over `path`; with `durable`, the file and the folder are synced to disk
+// (fsync) before it returns. Throws std::runtime_error naming the path.
+void write_file_atomically(const std::string& path, const std::string& content,
+                           bool durable = true);
 
 std::string read_file(const std::string& path);
 

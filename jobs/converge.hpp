@@ -41,5 +41,4 @@ struct ConvergeOutcome {
 ConvergeOutcome run_converge(const io::Config& config, const compare::Settings& settings,
                              const ConvergeOptions& options);
 
-
 }  // namespace stiffmap::jobs

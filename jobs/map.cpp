@@ -304,7 +304,8 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   ro.stop = o.stop;
   std::function<void(std::size_t)> progress_elsewhere;
   std::string failures_elsewhere;
-  std::size_t poses_elsewhere = 0;
+  std::size_t poses_elsewhere = 0, bytes_elsewhere = 0;
+  double receive_seconds = 0;  // rank 0's service thread: decoding, statistics, appending
   if (ranks) {
     std::vector<std::size_t> todo;
     for (std::size_t iy = 0; iy < ny; ++iy)
@@ -315,7 +316,10 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
           if (iy >= ny)
             throw std::runtime_error("another rank sent grid line " + std::to_string(iy) + " of " +
                                      std::to_string(ny));
+          const auto t0 = Clock::now();
+          bytes_elsewhere += bytes.size();
           lines.put_now(iy, decode_line(bytes, iy, nx));
+          receive_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
           poses_elsewhere += nx;
           if (progress_elsewhere) progress_elsewhere(nx);
         },
@@ -393,6 +397,11 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   summary["run"] = {{"seconds", out.seconds},
                     {"poses_computed", out.poses_computed},
                     {"poses_written", out.poses_written}};
+  if (ranks)
+    summary["run"]["ranks"] = {{"size", ranks->size()},
+                               {"poses_from_other_ranks", poses_elsewhere},
+                               {"bytes_from_other_ranks", bytes_elsewhere},
+                               {"rank0_receive_seconds", receive_seconds}};
   io::write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
   if (out.complete && fields) {
     plots::FigureOptions fo;

@@ -647,6 +647,10 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   std::string csv = csv_header(cols) + "\n";
   nlohmann::json rows = nlohmann::json::array();
   // study.csv and summary.json (the manifest --resume checks), rewritten after every point.
+  // An MPI run: what rank 0 received from the other ranks, and its time writing it.
+  std::mutex mutex;
+  std::size_t points_elsewhere = 0, bytes_elsewhere = 0;
+  double receive_seconds = 0;
   const auto write_files = [&](bool complete) {
     nlohmann::json summary;
     summary["complete"] = complete;
@@ -678,6 +682,11 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
     summary["configuration_toml"] = config.to_toml();
     summary["environment"] = environment(threads);
     summary["run"] = {{"seconds", std::chrono::duration<double>(Clock::now() - t_start).count()}};
+    if (ranks)
+      summary["run"]["ranks"] = {{"size", ranks->size()},
+                                 {"points_from_other_ranks", points_elsewhere},
+                                 {"bytes_from_other_ranks", bytes_elsewhere},
+                                 {"rank0_receive_seconds", receive_seconds}};
     summary["units"] = {
         {"err_*_rel",
          "|relative error| of the lumped model against FE over the reachable poses: max, mean "
@@ -804,7 +813,6 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   } else {
     write_files(false);
     // Points finished out of order (on any rank), added to study.csv in design order.
-    std::mutex mutex;
     std::map<std::size_t, PointDone> ready;
     const auto finished = [&](std::size_t k, PointDone p) {
       std::lock_guard lock(mutex);
@@ -832,16 +840,26 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
         [&](std::size_t k, std::string&& bytes) {
           if (k >= d.points.size())
             throw std::runtime_error("another rank sent design point " + std::to_string(k));
+          const auto t0 = Clock::now();
           io::ByteReader r(bytes);
           const std::string map_csv = r.text(), timings_csv = r.text(), summary = r.text();
           const nlohmann::json m = nlohmann::json::parse(r.text());
           const fs::path where = dir / folder_name(d, k);
           fs::create_directories(where);
           fs::remove(where / "summary.json");
-          write_file_atomically((where / "map.csv").string(), map_csv);
-          write_file_atomically((where / "timings.csv").string(), timings_csv);
-          write_file_atomically((where / "summary.json").string(), summary);  // the manifest: last
+          // Only the manifest, last, is synced: an fsync a file is what limits rank 0 (9 ms a
+          // default point here, docs/cluster.md); after a power loss --resume reads every row
+          // back and maps a damaged point again.
+          write_file_atomically((where / "map.csv").string(), map_csv, false);
+          write_file_atomically((where / "timings.csv").string(), timings_csv, false);
+          write_file_atomically((where / "summary.json").string(), summary);
           finished(k, point_done(k, m));
+          {
+            std::lock_guard lock(mutex);
+            receive_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+            bytes_elsewhere += bytes.size();
+            ++points_elsewhere;
+          }
           if (o.progress)
             std::fprintf(stderr, "stiffmap study: design point %zu of %zu done by another rank\n",
                          k + 1, d.points.size());

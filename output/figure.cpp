@@ -542,7 +542,7 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
   Margins m = axis_margins(yt, s, !panel.title.empty());
   const double tick_h = Canvas::measure("0", s.tick_font).height;
   if (!ct_guess.multiplier.empty()) m.top = std::max(m.top, tick_h + 2 * s.pad);
-  const Box plot = place_plot(cell, m, right_extra, true, x1 - x0, y1 - y0);
+  const Box plot = place_plot(cell, m, right_extra, panel.equal_aspect, x1 - x0, y1 - y0);
   const Frame f{plot, x0, x1, y0, y1};
   const Ticks xt = fitted_ticks(x0, x1, plot.w(), s.tick_font, true);
   const double swatch_h = any_unreachable ? s.tick_font * 1.9 : 0;
@@ -618,7 +618,7 @@ void draw_panel(Canvas& c, const HeatMapPanel& panel, const Box& cell, const Sty
   draw_overlays(c, f, panel.overlays, s);
   c.set_clip(std::nullopt);
 
-  draw_axes(c, f, xt, yt, "x (mm)", "y (mm)", s, false, layout);
+  draw_axes(c, f, xt, yt, panel.x_label, panel.y_label, s, false, layout);
   draw_title(c, panel.title, plot, s, yt, layout);
 
   // Colour bar: one field cell from hi (top) to lo (bottom) through the same GL colour lookup.

@@ -49,6 +49,9 @@ struct HeatMapPanel {
   bool draw_boundary = true;  // outline of the reachable cells
   std::vector<Overlay> overlays;
   std::string missing_label = "unreachable";  // legend of the grey (non-finite) cells
+  // Axes other than the workspace's (a study's two keys): their labels, and no square mm.
+  std::string x_label = "x (mm)", y_label = "y (mm)";
+  bool equal_aspect = true;
 };
 
 struct Category {

@@ -153,6 +153,12 @@ bool log_axis(const std::vector<double>& v) {
   return *lo > 0 && *hi >= 10 * *lo;
 }
 
+bool all_finite_values(const StudyDesignAxes& o) {
+  for (const auto& v : o.values)
+    if (v.size() < 2 || !std::isfinite(v[0]) || !std::isfinite(v[1])) return false;
+  return true;
+}
+
 std::string two_key_lines(const std::string& dir, const StudyDesignAxes& o,
                           const nlohmann::json& rows) {
   using output::Axis;
@@ -199,6 +205,80 @@ std::string two_key_lines(const std::string& dir, const StudyDesignAxes& o,
   f.font_scale = 0.85;
   f.title = "Study of " + o.keys[0] + " x " + o.keys[1] + " over " + std::to_string(o.poses) +
             " poses (passive chain)";
+  f.panels = panels;
+  const auto path = fs::path(dir) / "study.png";
+  output::save_figure(f, path);
+  return path.string();
+}
+
+// Two sampled keys (Latin hypercube, Sobol): each metric over the plane of the two keys, every
+// point of the plane coloured as its nearest design point (in each key's range, scaled to one),
+// the design points marked.
+std::string two_key_maps(const std::string& dir, const StudyDesignAxes& o,
+                         const nlohmann::json& rows) {
+  std::vector<double> k1, k2;
+  for (const auto& v : o.values) {
+    k1.push_back(v[0]);
+    k2.push_back(v[1]);
+  }
+  const auto [a1, b1] = std::minmax_element(k1.begin(), k1.end());
+  const auto [a2, b2] = std::minmax_element(k2.begin(), k2.end());
+  const double lo1 = *a1, hi1 = *b1 > *a1 ? *b1 : *a1 + 1, lo2 = *a2,
+               hi2 = *b2 > *a2 ? *b2 : *a2 + 1;
+  constexpr std::size_t kCells = 120;
+  output::FieldGrid grid;
+  for (std::size_t i = 0; i < kCells; ++i) {
+    grid.x_mm.push_back(lo1 + (hi1 - lo1) * static_cast<double>(i) / (kCells - 1));
+    grid.y_mm.push_back(lo2 + (hi2 - lo2) * static_cast<double>(i) / (kCells - 1));
+  }
+  std::vector<std::size_t> nearest(kCells * kCells);
+  for (std::size_t iy = 0; iy < kCells; ++iy)
+    for (std::size_t ix = 0; ix < kCells; ++ix) {
+      double best = 1e300;
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        const double dx = (k1[r] - grid.x_mm[ix]) / (hi1 - lo1),
+                     dy = (k2[r] - grid.y_mm[iy]) / (hi2 - lo2), d = dx * dx + dy * dy;
+        if (d < best) best = d, nearest[iy * kCells + ix] = r;
+      }
+    }
+  std::vector<output::Overlay> marks;
+  const double h1 = (hi1 - lo1) / 150, h2 = (hi2 - lo2) / 150;
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    output::Overlay m;
+    m.points_mm = {{k1[r] - h1, k2[r] - h2},
+                   {k1[r] + h1, k2[r] - h2},
+                   {k1[r] + h1, k2[r] + h2},
+                   {k1[r] - h1, k2[r] + h2}};
+    m.closed = true;
+    m.color = output::Rgb{0, 0, 0};
+    if (r == 0) m.label = "design point";
+    marks.push_back(m);
+  }
+  std::vector<output::Panel> panels;
+  char letter = 'a';
+  for (const Metric& m : kMetrics) {
+    output::HeatMapPanel p;
+    p.title = std::string("(") + letter++ + ") " + m.title;
+    p.field = grid;
+    for (std::size_t c = 0; c < nearest.size(); ++c)
+      p.field.values.push_back(metric(rows[nearest[c]], m.column));
+    p.quantity = m.label;
+    p.draw_boundary = false;
+    p.missing_label = "no value";
+    p.overlays = marks;
+    p.x_label = o.keys[0];
+    p.y_label = o.keys[1];
+    p.equal_aspect = false;
+    panels.push_back(p);
+  }
+  output::Figure f;
+  f.width = 2400;
+  f.height = 1400;
+  f.columns = 3;
+  f.font_scale = 0.85;
+  f.title = "Study of " + o.keys[0] + " x " + o.keys[1] + ", " + std::to_string(rows.size()) +
+            " design points of " + std::to_string(o.poses) +
+            " poses (passive chain; each colour is the nearest design point's)";
   f.panels = panels;
   const auto path = fs::path(dir) / "study.png";
   output::save_figure(f, path);
@@ -263,6 +343,8 @@ std::vector<std::string> write_study_figures(const std::string& dir, const Study
   if (o.varied == 2 && o.factorial && o.levels.size() == 2 &&
       o.levels[0] * o.levels[1] == rows.size())
     return {two_key_lines(dir, o, rows)};
+  if (o.varied == 2 && !o.factorial && rows.size() >= 2 && all_finite_values(o))
+    return {two_key_maps(dir, o, rows)};
   return {pairs(dir, o, rows)};
 }
 

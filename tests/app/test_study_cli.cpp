@@ -59,7 +59,9 @@ TEST(StudyCli, LatinHypercubeIsReproducibleFromItsSeed) {
         dir);
     ASSERT_EQ(r.status, 0) << r.err;
     csv[k] = slurp(out / "study.csv");
-    EXPECT_TRUE(fs::exists(out / "study_pairs.png"));
+    // Two sampled keys: the metrics over the plane of the two keys, not the scatter matrix.
+    EXPECT_EQ(slurp(out / "study.png").substr(1, 3), "PNG");
+    EXPECT_FALSE(fs::exists(out / "study_pairs.png"));
   }
   // The design columns agree (the timing columns do not need to).
   auto design = [](const std::string& text) {
