@@ -18,8 +18,11 @@ using cli::files_in;
 using cli::scratch;
 using cli::slurp;
 
+// Containers often forbid the cross-memory attach OpenMPI's shared-memory transport tries
+// first; copying through the shared segment works everywhere.
 std::string mpirun(int ranks) {
-  return std::string(STIFFMAP_MPIEXEC) + " --allow-run-as-root --oversubscribe -n " +
+  return std::string(STIFFMAP_MPIEXEC) +
+         " --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none -n " +
          std::to_string(ranks) + " ";
 }
 
