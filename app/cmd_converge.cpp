@@ -44,9 +44,10 @@ int run_converge(const io::Config& config, const compare::Settings& settings,
   try {
     o.grid = compare::make_grid(args.region, 0, args.grid);
     o.elements = parse_elements(args.elements);
-    if (args.repeats < 1)
-      throw std::invalid_argument("--repeats " + std::to_string(args.repeats) +
-                                  ": must be at least 1");
+    if (args.repeats < 1 || args.repeats > jobs::kMaxRepeats)
+      throw std::invalid_argument("--repeats " + std::to_string(args.repeats) + ": from 1 to " +
+                                  std::to_string(jobs::kMaxRepeats) +
+                                  " timed solves per pose and mesh");
     (void)jobs::threads_for(args.threads);
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap converge: error: " << e.what() << "\n";

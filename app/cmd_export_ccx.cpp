@@ -35,10 +35,11 @@ int run_export_ccx(const io::Config&, const compare::Settings& settings,
   std::error_code ec;
   if (std::filesystem::is_directory(out, ec))
     return bad("--out " + args.out + " is a folder: give a file name ending in .inp");
-  const std::filesystem::path dir = out.has_parent_path() ? out.parent_path() : ".";
-  if (!std::filesystem::is_directory(dir, ec))
-    return bad("--out " + args.out + ": the folder " + dir.string() +
-               " does not exist (create it first)");
+  try {
+    io::check_file_creatable(args.out, "--out");
+  } catch (const std::invalid_argument& e) {
+    return bad(e.what());
+  }
 
   io::CalculixOptions options;
   options.modes = args.modes;

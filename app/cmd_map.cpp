@@ -1,3 +1,4 @@
+#include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -46,9 +47,19 @@ compare::Selection parse_selection(const std::string& models, const std::string&
   return s;
 }
 
+namespace {
+
+std::string shown(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
 void check_checkpoint(double seconds) {
   if (!(seconds >= 0.01 && seconds <= 3600))
-    throw std::invalid_argument("--checkpoint " + io::format_double(seconds) +
+    throw std::invalid_argument("--checkpoint " + shown(seconds) +
                                 ": seconds between checkpoints, from 0.01 to 3600");
 }
 

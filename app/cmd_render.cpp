@@ -8,6 +8,7 @@
 
 #include "app/commands.hpp"
 #include "io/map_folder.hpp"
+#include "jobs/map.hpp"
 #include "plots/map_figures.hpp"
 
 namespace stiffmap::app {
@@ -29,6 +30,24 @@ double number(const std::string& s, const std::string& option) {
   return v;
 }
 
+// Figures colour in single precision: a range of zero width or no finite scale there (0:1e-50,
+// 1e-40:1e-39) would give every pixel NaN.
+constexpr double kMaxRangeMagnitude = 1e30, kMinRangeWidth = 1e-30, kMinRelativeWidth = 1e-6;
+
+void check_resolvable(double a, double b, const std::string& what) {
+  const double magnitude = std::max(std::abs(a), std::abs(b));
+  if (magnitude > kMaxRangeMagnitude)
+    throw std::invalid_argument(what + ": beyond " + shown(kMaxRangeMagnitude) +
+                                " in magnitude, which figures (colouring in float) cannot draw");
+  if (b - a < kMinRangeWidth || b - a < kMinRelativeWidth * magnitude)
+    throw std::invalid_argument(
+        what +
+        ": the range is too narrow for its magnitude; figures colour in float (7 digits), "
+        "so MAX - MIN must be at least " +
+        shown(kMinRangeWidth) + " and at least " + shown(kMinRelativeWidth) +
+        " of the larger of |MIN| and |MAX|");
+}
+
 std::pair<double, double> range(const std::string& s, const std::string& option) {
   const auto c = s.find(':');
   if (c == std::string::npos) throw std::invalid_argument(option + " " + s + ": expected MIN:MAX");
@@ -38,6 +57,7 @@ std::pair<double, double> range(const std::string& s, const std::string& option)
   if (!(a < b)) throw std::invalid_argument(option + " " + s + ": MIN must be below MAX");
   if (!std::isfinite(b - a))
     throw std::invalid_argument(option + " " + s + ": MAX - MIN must be a finite number");
+  check_resolvable(a, b, option + " " + s);
   return {a, b};
 }
 
@@ -48,11 +68,20 @@ int run_render(const RenderArgs& a) {
   try {
     // Below the minimum the figures' panels, axes and legends do not fit; above the maximum
     // a figure's buffers would take gigabytes.
-    auto size = [](const char* option, int v, int least) {
+    // A figure's buffers take about this many bytes a pixel: llvmpipe's 4x multisampled colour
+    // and depth (32), the image read back, its copy and the PNG rows (12).
+    constexpr double kBytesPerPixel = 44;
+    auto size = [&](const char* option, int v, int least) {
       if (v < least || v > kMaxFigurePixels)
-        throw std::invalid_argument(std::string(option) + " " + std::to_string(v) +
-                                    ": the figures need at least " + std::to_string(least) +
-                                    " pixels (at most " + std::to_string(kMaxFigurePixels) + ")");
+        throw std::invalid_argument(
+            std::string(option) + " " + std::to_string(v) + ": the figures need at least " +
+            std::to_string(least) + " pixels (at most " + std::to_string(kMaxFigurePixels) +
+            ", where a figure takes about " +
+            shown(kBytesPerPixel * kMaxFigurePixels * kMaxFigurePixels) + " bytes; a " +
+            std::to_string(a.width) + " x " + std::to_string(a.height) +
+            " figure would need about " +
+            shown(kBytesPerPixel * static_cast<double>(a.width) * static_cast<double>(a.height)) +
+            " bytes)");
     };
     size("--width", a.width, kMinFigureWidth);
     size("--height", a.height, kMinFigureHeight);
@@ -69,7 +98,10 @@ int run_render(const RenderArgs& a) {
     if (!std::isfinite(a.error_range) || a.error_range < 0 || a.error_range > 1e6)
       throw std::invalid_argument("--error-range " + shown(a.error_range) +
                                   ": a half-width in percent between 0 (from the data) and 1e6");
-    if (a.error_range > 0) o.error_range_percent = a.error_range;
+    if (a.error_range > 0) {
+      check_resolvable(-a.error_range, a.error_range, "--error-range " + shown(a.error_range));
+      o.error_range_percent = a.error_range;
+    }
   } catch (const std::invalid_argument& e) {
     std::cerr << "stiffmap render: error: " << e.what() << "\n";
     return kExitBadInput;
@@ -78,6 +110,11 @@ int run_render(const RenderArgs& a) {
   try {
     const io::MapManifest m = io::read_map_manifest(a.dir);
     const std::size_t nx = m.grid.x_mm.size();
+    jobs::MapOptions drawn;
+    drawn.grid = m.grid;
+    drawn.grid_spec = m.summary.at("grid").value("spec", "");
+    drawn.selection = m.selection;
+    jobs::check_map_memory(drawn);
     fields.emplace(m.settings, m.selection, m.grid);
     const io::RowsRead r =
         io::read_map_rows(a.dir, m, false,

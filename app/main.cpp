@@ -197,8 +197,9 @@ int main(int argc, char** argv) {
                    "poses in parallel (0 = all cores; 1 keeps timings free of contention)")
       ->capture_default_str();
   converge_cmd
-      ->add_option("--repeats", converge.repeats,
-                   "least number of timed FE solves per pose and mesh (and >= 2 ms in all)")
+      ->add_option(
+          "--repeats", converge.repeats,
+          "least number of timed FE solves per pose and mesh (and >= 2 ms in all), 1 to 1000")
       ->capture_default_str();
   app::StudyArgs study;
   auto* study_cmd = cli.add_subcommand(
@@ -226,8 +227,9 @@ int main(int argc, char** argv) {
                    "A:B: the key sampled between A and B (with --samples, --design)")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  study_cmd->add_option("--samples", study.spec.samples,
-                        "design points of a --range design (Latin hypercube or Sobol)");
+  auto* samples_opt =
+      study_cmd->add_option("--samples", study.spec.samples,
+                            "design points of a --range design (Latin hypercube or Sobol)");
   study_cmd->add_option("--design", study.spec.design, "lhs (default) or sobol, with --range");
   auto* seed_opt =
       study_cmd->add_option("--seed", study.spec.seed, "seed of the Latin hypercube (default 1)");
@@ -277,6 +279,18 @@ int main(int argc, char** argv) {
     return app::kExitBadInput;
   }
 
+  // An option given with an empty value ('') is refused, not taken for one left out.
+  for (const CLI::App* sub : cli.get_subcommands())
+    for (const CLI::Option* opt : sub->get_options())
+      if (opt->count() > 0 && opt->get_type_size_min() > 0)
+        for (const std::string& value : opt->results())
+          if (value.empty()) {
+            std::cerr << "stiffmap " << sub->get_name() << ": error: " << opt->get_name()
+                      << " '': an empty value; give one (`stiffmap " << sub->get_name()
+                      << " --help`) or leave " << opt->get_name() << " out\n";
+            return app::kExitBadInput;
+          }
+
   io::Config config = io::Config::defaults();
   compare::Settings settings;
   try {
@@ -318,6 +332,10 @@ int main(int argc, char** argv) {
       study.spec.seed_given = seed_opt->count() > 0;
       study.error = app::pair_study_params(study_cmd->parse_order(), study_params, study_values,
                                            study_scales, study_ranges, study.spec.params);
+      if (study.error.empty() && samples_opt->count() > 0 && study.spec.samples < 1)
+        study.error = "--samples " + std::to_string(study.spec.samples) +
+                      ": expected a whole count of design points from 1 to 100000, e.g. "
+                      "--samples 16";
       return app::run_study(config, settings, study);
     }
     if (render_cmd->parsed()) return app::run_render(render);

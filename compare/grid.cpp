@@ -44,6 +44,26 @@ std::vector<double> linspace(double a, double b, std::size_t n) {
   return v;
 }
 
+// Grid values must be distinct and increasing once rounded to doubles: a region too narrow for
+// its magnitude (100:100.00000000000003) repeats values, and one wider than a double holds
+// (-1e308:1e308) gives inf and NaN.
+void check_axis(const std::vector<double>& v, const std::string& region, const char* axis) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]) || (i > 0 && !(v[i] > v[i - 1])))
+      throw std::invalid_argument(
+          "--region \"" + region + "\": its " + axis + " range is too narrow for " +
+          std::to_string(v.size()) + " distinct grid points at this magnitude (points " +
+          std::to_string(i) + " and " + std::to_string(i + 1) +
+          " round to the same number); widen the range or use fewer points");
+}
+
+void check_width(double a, double b, const std::string& region, const char* axis) {
+  if (!std::isfinite(b - a))
+    throw std::invalid_argument("--region \"" + region + "\": the " + axis +
+                                " range is wider than a double holds (" + axis + "MAX - " + axis +
+                                "MIN overflows); choose a smaller region, e.g. -250:250,450:650");
+}
+
 std::size_t points_for_step(double a, double b, double step, const std::string& axis) {
   const double span = (b - a) / step;
   if (!(span <= kMaxPoints))
@@ -75,6 +95,8 @@ Grid make_grid(const std::string& region, double step_mm, const std::string& gri
   if (!(x0 <= x1) || !(y0 <= y1))
     throw std::invalid_argument("--region \"" + region +
                                 "\": each minimum must not exceed its maximum");
+  check_width(x0, x1, region, "X");
+  check_width(y0, y1, region, "Y");
 
   Grid g;
   if (!grid.empty()) {
@@ -92,6 +114,8 @@ Grid make_grid(const std::string& region, double step_mm, const std::string& gri
     check_size(nx, ny, "--grid " + grid);
     g.x_mm = linspace(x0, x1, nx);
     g.y_mm = linspace(y0, y1, ny);
+    check_axis(g.x_mm, region, "x");
+    check_axis(g.y_mm, region, "y");
     return g;
   }
   if (!(step_mm > 0) || !std::isfinite(step_mm))
@@ -101,6 +125,8 @@ Grid make_grid(const std::string& region, double step_mm, const std::string& gri
   check_size(nx, ny, "--step " + shown(step_mm) + " mm");
   g.x_mm = linspace(x0, x1, nx);
   g.y_mm = linspace(y0, y1, ny);
+  check_axis(g.x_mm, region, "x");
+  check_axis(g.y_mm, region, "y");
   return g;
 }
 

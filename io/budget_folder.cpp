@@ -8,6 +8,7 @@
 #include "io/csv_reader.hpp"
 #include "io/files.hpp"
 #include "io/map_folder.hpp"
+#include "io/summary.hpp"
 
 namespace stiffmap::io {
 namespace {
@@ -32,8 +33,7 @@ BudgetManifest read_budget_manifest(const std::string& dir) {
   try {
     f.summary = nlohmann::json::parse(text);
     f.configuration_toml = f.summary.at("configuration_toml").get<std::string>();
-    f.grid.x_mm = f.summary.at("grid").at("x_mm").get<std::vector<double>>();
-    f.grid.y_mm = f.summary.at("grid").at("y_mm").get<std::vector<double>>();
+    f.grid = grid_of_json(f.summary.at("grid"), sp);
     for (const auto& k : f.summary.at("ladder")) {
       compare::Rung r;
       if (!compare::rung_of(k.get<std::string>(), r))

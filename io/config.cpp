@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "fem/element.hpp"
+#include "io/files.hpp"
 #include "mechanism/kinematics.hpp"
 #include "mechanism/model.hpp"
 #include "mechanism/table1.hpp"
@@ -528,33 +529,15 @@ void Config::load_string(const std::string& text, const std::string& source) {
 }
 
 void Config::load_file(const std::string& path) {
-  namespace fs = std::filesystem;
+  constexpr std::uint64_t kMaxConfigBytes = 16u << 20;  // far beyond any configuration
   const std::string what = "--config \"" + path + "\": ";
   if (path.empty()) throw ConfigError(what + "no file named; give the path of a TOML file");
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (!fs::exists(st)) throw ConfigError(what + "no such file; check the path");
-  if (ec) throw ConfigError(what + "cannot look at it: " + ec.message());
-  // A folder, a FIFO or a device would fail later or block: only regular files are read.
-  if (fs::is_directory(st)) throw ConfigError(what + "is a folder, not a TOML file");
-  if (!fs::is_regular_file(st))
-    throw ConfigError(what + "is not a regular file (a FIFO, socket or device); give a TOML file");
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw ConfigError(what + "cannot open it: " + std::strerror(errno));
   std::string text;
-  char buf[65536];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) {
-    text.append(buf, n);
-    if (text.size() > (16u << 20)) {
-      std::fclose(f);
-      throw ConfigError(what + "is larger than 16 MiB: not a configuration file");
-    }
+  try {
+    text = read_regular_file(path, kMaxConfigBytes);
+  } catch (const FileError& e) {
+    throw ConfigError(what + e.what() + "; give the path of a TOML file");
   }
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;
-  std::fclose(f);
-  if (failed) throw ConfigError(what + "cannot read it: " + std::strerror(err));
   load_string(text, path);
 }
 

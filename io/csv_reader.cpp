@@ -1,19 +1,28 @@
 #include "io/csv_reader.hpp"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
-#include <filesystem>
 
 #include "io/columns.hpp"
+#include "io/files.hpp"
 
 namespace stiffmap::io {
 
 CsvReader::CsvReader(const std::string& path) : path_(path), buffer_(1 << 20) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw ReadError("cannot read " + path + ": it is a folder, not a file");
-  file_ = std::fopen(path.c_str(), "rb");
-  if (!file_) throw ReadError("cannot read " + path + ": " + std::strerror(errno));
+  int fd = -1;
+  try {
+    fd = open_regular_file(path);
+  } catch (const FileError& e) {
+    throw ReadError(path + ": " + e.what());
+  }
+  file_ = ::fdopen(fd, "rb");
+  if (!file_) {
+    const int err = errno;
+    ::close(fd);
+    throw ReadError("cannot read " + path + ": " + std::strerror(err));
+  }
 }
 
 CsvReader::~CsvReader() {

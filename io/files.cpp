@@ -1,6 +1,7 @@
 #include "io/files.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -46,6 +47,31 @@ void write_file_atomically(const std::string& path, const std::string& content) 
   }
 }
 
+void check_file_creatable(const std::string& path, const std::string& option) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const std::string folder = target.has_parent_path() ? target.parent_path().string() : ".";
+  const std::string what = option + " " + path + ": ";
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec))
+    throw std::invalid_argument(what + "the folder " + folder +
+                                " does not exist (create it first)");
+  int fd = ::open(folder.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0600);
+  if (fd < 0 && (errno == EOPNOTSUPP || errno == EISDIR || errno == EINVAL)) {
+    std::string name = ".";
+    name += target.filename().string();
+    name += ".probe.";
+    name += std::to_string(::getpid());
+    const fs::path probe = fs::path(folder) / name;
+    fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd >= 0) ::unlink(probe.c_str());
+  }
+  if (fd < 0)
+    throw std::invalid_argument(what + "cannot create a file in " + folder + ": " +
+                                std::strerror(errno) + "; choose another " + option);
+  ::close(fd);
+}
+
 void make_output_dir(const std::string& path, const std::string& option) {
   namespace fs = std::filesystem;
   const std::string what = option + " \"" + path + "\": ";
@@ -61,26 +87,72 @@ void make_output_dir(const std::string& path, const std::string& option) {
     throw std::invalid_argument(what + "cannot write into the folder: " + std::strerror(errno));
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  // One read into a string of the file's size: streaming a 7 MB map.csv through an ostringstream
-  // grows and copies its buffer a dozen times (~6 % of `stiffmap render`).
-  std::string text;
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  if (size > 0) {
-    text.resize(static_cast<std::size_t>(size));
-    in.read(text.data(), size);
-    text.resize(static_cast<std::size_t>(in.gcount()));
+int open_regular_file(const std::string& path) {
+  struct stat st {};
+  // Looked at before opening, so that a device is never opened; checked again on the descriptor.
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT || errno == ENOTDIR) throw FileError("no such file");
+    throw FileError(std::string("cannot look at it: ") + std::strerror(errno));
   }
-  // Anything appended since tellg (or a stream without a size) is read as well.
-  in.clear();
-  char buf[4096];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0)
-    text.append(buf, static_cast<std::size_t>(in.gcount()));
+  const auto check = [](const struct stat& s) {
+    if (S_ISDIR(s.st_mode)) throw FileError("is a folder");
+    if (!S_ISREG(s.st_mode)) throw FileError("is not a regular file (a FIFO, socket or device)");
+  };
+  check(st);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENXIO) throw FileError("is not a regular file (a FIFO, socket or device)");
+    throw FileError(std::string("cannot open it: ") + std::strerror(errno));
+  }
+  try {
+    if (::fstat(fd, &st) != 0)
+      throw FileError(std::string("cannot look at it: ") + std::strerror(errno));
+    check(st);
+    const int flags = ::fcntl(fd, F_GETFL);
+    if (flags < 0 || ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK) != 0)
+      throw FileError(std::string("cannot open it: ") + std::strerror(errno));
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  return fd;
+}
+
+std::string read_regular_file(const std::string& path, std::uint64_t max_bytes) {
+  const int fd = open_regular_file(path);
+  struct stat st {};
+  std::string text;
+  // One read into a string of the file's size when it has one (a 7 MB map.csv through a growing
+  // buffer is copied a dozen times); /proc files say 0 and are read on to their end.
+  if (::fstat(fd, &st) == 0 && st.st_size > 0 &&
+      static_cast<std::uint64_t>(st.st_size) <= max_bytes)
+    text.reserve(static_cast<std::size_t>(st.st_size));
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw FileError(std::string("cannot read it: ") + std::strerror(err));
+    }
+    if (n == 0) break;
+    if (text.size() + static_cast<std::size_t>(n) > max_bytes) {
+      ::close(fd);
+      throw FileError("is larger than " + std::to_string(max_bytes >> 20) + " MiB");
+    }
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
   return text;
+}
+
+std::string read_file(const std::string& path) {
+  try {
+    return read_regular_file(path, kMaxReadBytes);
+  } catch (const FileError& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
 }
 
 }  // namespace stiffmap::io

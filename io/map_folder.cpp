@@ -8,6 +8,7 @@
 #include "io/csv.hpp"
 #include "io/csv_reader.hpp"
 #include "io/files.hpp"
+#include "io/summary.hpp"
 
 namespace stiffmap::io {
 namespace {
@@ -69,8 +70,7 @@ MapManifest read_map_manifest(const std::string& dir_name) {
   try {
     f.summary = nlohmann::json::parse(read(sp));
     f.configuration_toml = f.summary.at("configuration_toml").get<std::string>();
-    f.grid.x_mm = f.summary.at("grid").at("x_mm").get<std::vector<double>>();
-    f.grid.y_mm = f.summary.at("grid").at("y_mm").get<std::vector<double>>();
+    f.grid = grid_of_json(f.summary.at("grid"), sp);
     f.selection = selection_of(f.summary.at("selection"), sp);
     f.complete = f.summary.at("complete").get<bool>();
     if (f.summary.contains("checkpoint")) {

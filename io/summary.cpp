@@ -66,6 +66,30 @@ nlohmann::json grid_json(const compare::Grid& g, const std::string& spec) {
           {"y_mm", g.y_mm}};
 }
 
+compare::Grid grid_of_json(const nlohmann::json& j, const std::string& file) {
+  compare::Grid g;
+  g.x_mm = j.at("x_mm").get<std::vector<double>>();
+  g.y_mm = j.at("y_mm").get<std::vector<double>>();
+  const auto nx = j.at("nx").get<std::uint64_t>(), ny = j.at("ny").get<std::uint64_t>();
+  if (g.x_mm.empty() || g.y_mm.empty())
+    throw ReadError(file + ": the grid is empty: the file was damaged");
+  if (nx != g.x_mm.size() || ny != g.y_mm.size())
+    throw ReadError(file + ": its grid says " + std::to_string(nx) + " x " + std::to_string(ny) +
+                    " points but lists " + std::to_string(g.x_mm.size()) + " x values and " +
+                    std::to_string(g.y_mm.size()) + " y values: the file was damaged or edited");
+  if (nx > 1000000 || ny > 1000000 || static_cast<double>(nx) * static_cast<double>(ny) > 1e8)
+    throw ReadError(
+        file + ": its grid of " + std::to_string(nx) + " x " + std::to_string(ny) +
+        " points is beyond any map's (10^6 an axis, 10^8 in all): the file was damaged");
+  for (const auto* axis : {&g.x_mm, &g.y_mm})
+    for (std::size_t i = 0; i < axis->size(); ++i)
+      if (!std::isfinite((*axis)[i]) || (i > 0 && !((*axis)[i] > (*axis)[i - 1])))
+        throw ReadError(file + ": its grid's " + (axis == &g.x_mm ? "x_mm" : "y_mm") +
+                        " values are not finite and increasing (value " + std::to_string(i + 1) +
+                        "): the file was damaged or edited");
+  return g;
+}
+
 nlohmann::json selection_json(const compare::Selection& s) {
   nlohmann::json j;
   j["models"] = nlohmann::json::array();

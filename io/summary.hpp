@@ -22,6 +22,10 @@ nlohmann::json json_number(double v);
 nlohmann::json environment(int threads);
 
 nlohmann::json grid_json(const compare::Grid& grid, const std::string& spec);
+// The grid of a summary read back: nx and ny must count x_mm and y_mm, each axis at most 10^6
+// finite increasing values and 10^8 poses in all; throws ReadError naming `file` and the cause
+// (nlohmann's exceptions for missing keys or wrong types).
+compare::Grid grid_of_json(const nlohmann::json& grid, const std::string& file);
 nlohmann::json selection_json(const compare::Selection& selection);
 
 // The statistics of summary.json, accumulated pose by pose in grid order, so that a map that

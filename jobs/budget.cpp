@@ -13,6 +13,7 @@
 #include "io/budget_table.hpp"
 #include "io/files.hpp"
 #include "io/summary.hpp"
+#include "jobs/map.hpp"
 #include "jobs/ordered_lines.hpp"
 #include "jobs/progress.hpp"
 #include "jobs/runner.hpp"
@@ -135,6 +136,18 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
                                 " poses has no area to draw maps on: give at least 2 points "
                                 "along x and y, or add --no-figures");
   const int threads = threads_for(o.threads);
+  {
+    // Every record stays in memory (the summary and the figures read them all).
+    const std::uint64_t need =
+        static_cast<std::uint64_t>(o.grid.size()) * (sizeof(BudgetRecord) + 1024) +
+        kMaxHeldLineBytes;
+    if (need > kMaxMapBytes)
+      throw std::invalid_argument("the grid (" + o.grid_spec + ", " + std::to_string(nx) + " x " +
+                                  std::to_string(ny) + " poses) would need about " +
+                                  std::to_string(need) +
+                                  " bytes of memory for the budget's records, above the limit of " +
+                                  std::to_string(kMaxMapBytes) + " bytes; choose fewer points");
+  }
   const fs::path dir(o.out_dir);
   const fs::path csv_path = dir / "budget.csv", summary_path = dir / "summary.json";
   const std::string config_toml = config.to_toml();
@@ -150,6 +163,7 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
     done[iy] = 1;
     next_line = iy + 1;
   };
+  require_reachable(o.grid, settings);
   std::uint64_t keep = 0;
   if (o.resume) {
     const io::BudgetManifest m = resume_manifest(dir, config_toml, o);
@@ -181,7 +195,11 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
   checkpoint();
 
   OrderedLines<Line> lines(
-      next_line, 2 * static_cast<std::size_t>(threads) + 2, [&](std::size_t iy, Line& l) {
+      next_line, 2 * static_cast<std::size_t>(threads) + 2, kMaxHeldLineBytes,
+      [](const Line& l) {
+        return sizeof(Line) + l.csv.capacity() + l.poses.capacity() * sizeof(BudgetRecord);
+      },
+      [&](std::size_t iy, Line& l) {
         csv.append(l.csv);
         absorb(iy, l.poses);
         if (std::chrono::duration<double>(Clock::now() - last_checkpoint).count() >=
@@ -196,11 +214,16 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
   const RunStats run = run_units<Worker>(
       ny, nx, done, ro, [&] { return Worker{compare::BudgetEvaluator(settings, o.ladder)}; },
       [&](Worker& w, std::size_t iy, StepContext& step) {
+        if (!lines.begin(iy, nx * (sizeof(BudgetRecord) + 2 * table.header().size()), step))
+          return false;
         Line l;
         l.poses.resize(nx);
         bool previous_reachable = false;
         for (std::size_t ix = 0; ix < nx; ++ix) {
-          if (!step.proceed()) return false;
+          if (!step.proceed()) {
+            lines.abandon(iy);
+            return false;
+          }
           BudgetRecord& b = l.poses[ix];
           // Warm starts follow the grid line from its first pose, as a map's: the files do not
           // depend on the thread count or on where a run was interrupted.

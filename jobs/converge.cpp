@@ -45,7 +45,7 @@ struct Measured {
 };
 
 // Cold solves (no warm start from a previous pose), so that every repeat does the same work.
-Measured measure(Evaluator& ev, double x, double y, const ConvergeOptions& o) {
+Measured measure(Evaluator& ev, double x, double y, const ConvergeOptions& o, StepContext& step) {
   Measured m;
   std::vector<double> total[2], stage[2][5];
   const auto t0 = Clock::now();
@@ -65,8 +65,9 @@ Measured measure(Evaluator& ev, double x, double y, const ConvergeOptions& o) {
     }
     if (m.repeats == 0) m.pose = std::move(p);
     ++m.repeats;
-  } while (m.repeats < o.min_repeats ||
-           std::chrono::duration<double>(Clock::now() - t0).count() < o.min_seconds);
+  } while ((m.repeats < o.min_repeats ||
+            std::chrono::duration<double>(Clock::now() - t0).count() < o.min_seconds) &&
+           step.proceed());
   for (int v = 0; v < 2; ++v) {
     m.fe_seconds[v] = median(total[v]);
     for (int k = 0; k < 5; ++k) m.stage_seconds[v][k] = median(stage[v][k]);
@@ -198,6 +199,9 @@ void check(const ConvergeOptions& o) {
           std::to_string(o.elements[i - 1]) + " before " + std::to_string(o.elements[i]));
   }
   if (o.grid.size() == 0) throw std::invalid_argument("--grid: no poses");
+  if (o.min_repeats < 1 || o.min_repeats > kMaxRepeats)
+    throw std::invalid_argument("--repeats " + std::to_string(o.min_repeats) + ": from 1 to " +
+                                std::to_string(kMaxRepeats) + " timed solves per pose and mesh");
 }
 
 }  // namespace
@@ -309,21 +313,7 @@ nlohmann::json summarize_convergence(const std::vector<ConvergeRow>& rows_in) {
 ConvergeOutcome run_converge(const Config& config, const Settings& settings,
                              const ConvergeOptions& o) {
   check(o);
-  {
-    // A study of no reachable pose would print a table of NaN: refuse it before writing.
-    const mechanism::Model mech(settings.mech);
-    mechanism::Data md;
-    std::size_t reachable = 0;
-    for (std::size_t k = 0; k < o.grid.size(); ++k)
-      reachable +=
-          mechanism::workspace_check(mech, md, {o.grid.x(k) * 1e-3, o.grid.y(k) * 1e-3, 0}) ==
-          mechanism::Reason::Reachable;
-    if (reachable == 0)
-      throw std::invalid_argument(
-          "--region: none of the " + std::to_string(o.grid.size()) +
-          " poses is in the workspace; choose a region inside it (`stiffmap "
-          "map` draws workspace.png), e.g. the default -250:250,450:650");
-  }
+  require_reachable(o.grid, settings);
   const auto t_start = Clock::now();
   const std::size_t np = o.grid.size(), nm = o.elements.size();
   const double L = settings.mech.link[5].length;
@@ -353,7 +343,8 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
         m.reserve(nm);
         for (std::size_t j = 0; j < nm; ++j) {
           if (!step.proceed()) return false;
-          m.push_back(measure(ev[j], o.grid.x(k), o.grid.y(k), o));
+          m.push_back(measure(ev[j], o.grid.x(k), o.grid.y(k), o, step));
+          if (!step.proceed()) return false;
           step.stepped();
         }
         for (std::size_t j = 0; j < nm; ++j)

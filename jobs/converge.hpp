@@ -11,6 +11,9 @@
 
 namespace stiffmap::jobs {
 
+// At most this many timed solves per pose and mesh (--repeats): beyond it a run takes hours.
+inline constexpr int kMaxRepeats = 1000;
+
 struct ConvergeOptions {
   compare::Grid grid;
   std::string grid_spec;  // as the user gave it, for the summary
@@ -40,6 +43,5 @@ struct ConvergeOutcome {
 // Throws std::invalid_argument for bad options (elements not increasing, < 1, fewer than 2).
 ConvergeOutcome run_converge(const io::Config& config, const compare::Settings& settings,
                              const ConvergeOptions& options);
-
 
 }  // namespace stiffmap::jobs

@@ -1,6 +1,7 @@
 #include "jobs/map.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <stdexcept>
@@ -36,6 +37,34 @@ struct Line {
   std::string csv, timing_csv;
   std::optional<compare::Evaluator::FeShape> centre_shape;
 };
+
+template <class T>
+std::size_t heap_bytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+std::size_t record_bytes(const PoseRecord& p) {
+  std::size_t b = sizeof(PoseRecord);
+  for (const auto& model : p.r)
+    for (const compare::VariantResult& v : model)
+      b += v.error.capacity() + heap_bytes(v.frequencies_hz) +
+           static_cast<std::size_t>(v.platform_modes.size() + v.member_energy.size()) *
+               sizeof(double) +
+           heap_bytes(v.matched_to_lumped) + heap_bytes(v.mac) + heap_bytes(v.platform_share) +
+           heap_bytes(v.mode_part) + heap_bytes(v.mode_part_share) +
+           heap_bytes(v.frequency_disc_rel);
+  return b;
+}
+
+// The memory a finished line holds, about.
+std::size_t line_bytes(const Line& l) {
+  std::size_t b = sizeof(Line) + l.csv.capacity() + l.timing_csv.capacity() + heap_bytes(l.timing);
+  for (const PoseRecord& p : l.poses) b += record_bytes(p);
+  if (l.centre_shape)
+    b += heap_bytes(l.centre_shape->nodes) + heap_bytes(l.centre_shape->elements) +
+         static_cast<std::size_t>(l.centre_shape->modes.size()) * sizeof(double);
+  return b;
+}
 
 // The earlier run's manifest in `dir`, checked against this run's options. Throws
 // std::invalid_argument (another run's folder) or io::ReadError.
@@ -111,6 +140,33 @@ compare::MapResult compute_map(const compare::Settings& settings,
   return map;
 }
 
+// A pose record's heap beyond its size (frequencies, pairings, shares), about.
+constexpr std::uint64_t kRecordHeapBytes = 1024;
+
+MapMemory map_memory(const MapOptions& o) {
+  const std::uint64_t nx = o.grid.x_mm.size(), poses = o.grid.size();
+  const std::uint64_t pose = sizeof(PoseRecord) + sizeof(PoseTiming) + kRecordHeapBytes;
+  MapMemory m;
+  if (o.figures) m.fields = plots::MapFields::bytes_for(o.selection, poses);
+  if (o.keep_records) m.records = poses * pose;
+  m.lines = kMaxHeldLineBytes + 2 * nx * pose;
+  m.medians = std::min<std::uint64_t>(std::uint64_t{256} << 20, poses * 8 * 16);
+  return m;
+}
+
+void check_map_memory(const MapOptions& o) {
+  const MapMemory m = map_memory(o);
+  if (m.total() <= kMaxMapBytes) return;
+  const auto mb = [](std::uint64_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MB"; };
+  throw std::invalid_argument(
+      "the grid (" + o.grid_spec + ", " + std::to_string(o.grid.x_mm.size()) + " x " +
+      std::to_string(o.grid.y_mm.size()) + " poses) would need about " + std::to_string(m.total()) +
+      " bytes of memory (" + mb(m.total()) + ": figure fields " + mb(m.fields) + ", kept records " +
+      mb(m.records) + ", grid lines being written " + mb(m.lines) + ", timing medians " +
+      mb(m.medians) + "), above the limit of " + mb(kMaxMapBytes) +
+      "; choose fewer points, fewer models or variants, or --no-figures");
+}
+
 MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
                    const MapOptions& o) {
   const auto t_start = Clock::now();
@@ -120,6 +176,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
                                 " poses has no area to draw maps on: give at least 2 points "
                                 "along x and y, or add --no-figures to map a line or a point");
   const int threads = threads_for(o.threads);
+  check_map_memory(o);
   const fs::path dir(o.out_dir);
   const fs::path map_path = dir / "map.csv", timing_path = dir / "timings.csv",
                  summary_path = dir / "summary.json";
@@ -203,8 +260,20 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   };
   checkpoint();
 
+  // A line's bytes before it is computed: the largest a pose has taken so far, at first the
+  // record and two rows of the width of the headers.
+  std::atomic<std::size_t> pose_bytes{sizeof(PoseRecord) + sizeof(PoseTiming) +
+                                      2 * (table.header().size() + ttable.header().size())};
   OrderedLines<Line> lines(
-      next_line, 2 * static_cast<std::size_t>(threads) + 2, [&](std::size_t iy, Line& l) {
+      next_line, 2 * static_cast<std::size_t>(threads) + 2, kMaxHeldLineBytes,
+      [&](const Line& l) {
+        const std::size_t b = line_bytes(l);
+        std::size_t per = b / std::max<std::size_t>(1, nx), seen = pose_bytes.load();
+        while (per > seen && !pose_bytes.compare_exchange_weak(seen, per)) {
+        }
+        return b;
+      },
+      [&](std::size_t iy, Line& l) {
         map_file.append(l.csv);
         timing_file.append(l.timing_csv);
         if (l.centre_shape) {
@@ -225,6 +294,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   const RunStats run = run_units<Worker>(
       ny, nx, map.line_done, ro, [&] { return Worker{compare::Evaluator(settings, o.selection)}; },
       [&](Worker& w, std::size_t iy, StepContext& step) {
+        if (!lines.begin(iy, nx * pose_bytes.load(), step)) return false;
         Line l;
         l.timing.resize(nx);
         const bool whole = compute_line(
@@ -235,7 +305,10 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
                 l.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);
               step.stepped();
             });
-        if (!whole) return false;
+        if (!whole) {
+          lines.abandon(iy);
+          return false;
+        }
         for (std::size_t ix = 0; ix < nx; ++ix) {
           l.csv += table.row(l.poses[ix]);
           l.csv += '\n';

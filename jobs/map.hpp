@@ -3,6 +3,7 @@
 // runner, streamed into map.csv and timings.csv in grid order as lines finish, with a durable
 // checkpoint every few seconds in summary.json (the manifest), then summary.json's statistics
 // and the figures. Resumable after an interrupt, a kill or a power loss.
+#include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -29,6 +30,21 @@ struct MapOptions {
   // Asked between poses, besides SIGINT/SIGTERM: true stops the run as an interrupt would.
   std::function<bool(std::size_t poses_done)> stop;
 };
+
+// Above this a map's estimated memory (map_memory_bytes) is refused before anything is done.
+inline constexpr std::uint64_t kMaxMapBytes = std::uint64_t{2} << 30;
+
+// What a map with these options holds in memory, about: the figures' fields (4 bytes a pose for
+// each plotted quantity), the records a study keeps, the grid lines held while they are written
+// (jobs/ordered_lines.hpp) and the medians pass over timings.csv.
+struct MapMemory {
+  std::uint64_t fields = 0, records = 0, lines = 0, medians = 0;
+  std::uint64_t total() const { return fields + records + lines + medians; }
+};
+MapMemory map_memory(const MapOptions& o);
+// Throws std::invalid_argument naming the grid, the bytes it would need and the fix when
+// map_memory(o) is above kMaxMapBytes.
+void check_map_memory(const MapOptions& o);
 
 struct MapOutcome {
   bool complete = false;

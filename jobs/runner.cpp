@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "jobs/progress.hpp"
+#include "mechanism/kinematics.hpp"
 
 namespace stiffmap::jobs {
 namespace {
@@ -37,6 +38,26 @@ int threads_for(int requested) {
                                 ": must be between 0 (all cores) and " +
                                 std::to_string(kMaxThreads));
   return requested > 0 ? requested : omp_get_num_procs();
+}
+
+bool any_reachable(const compare::Grid& grid, const compare::Settings& settings) {
+  const mechanism::Model mech(settings.mech);
+  mechanism::Data md;
+  for (std::size_t k = 0; k < grid.size(); ++k)
+    if (mechanism::workspace_check(mech, md, {grid.x(k) * 1e-3, grid.y(k) * 1e-3, 0}) ==
+        mechanism::Reason::Reachable)
+      return true;
+  return false;
+}
+
+void refuse_unreachable(const compare::Grid& grid) {
+  throw std::invalid_argument("--region: none of the " + std::to_string(grid.size()) +
+                              " poses is in the workspace; choose a region inside it (`stiffmap "
+                              "map` draws workspace.png), e.g. the default -250:250,450:650");
+}
+
+void require_reachable(const compare::Grid& grid, const compare::Settings& settings) {
+  if (!any_reachable(grid, settings)) refuse_unreachable(grid);
 }
 
 namespace detail {

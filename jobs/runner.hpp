@@ -10,6 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "compare/grid.hpp"
+#include "compare/settings.hpp"
+
 namespace stiffmap::jobs {
 
 struct RunOptions {
@@ -40,6 +43,13 @@ struct RunStats {
 // The thread count a run uses: 0 = all cores; throws std::invalid_argument for < 0 or more
 // than 1024 threads a core (naming --threads and the fix).
 int threads_for(int requested);
+
+// Whether any pose of the grid is in the workspace of `settings` (the inverse kinematics alone).
+bool any_reachable(const compare::Grid& grid, const compare::Settings& settings);
+// A job over no reachable pose would write tables of NaN: throws std::invalid_argument naming
+// --region, the pose count and the fix.
+void require_reachable(const compare::Grid& grid, const compare::Settings& settings);
+[[noreturn]] void refuse_unreachable(const compare::Grid& grid);
 
 namespace detail {
 RunStats run_units(std::size_t units, std::size_t steps_per_unit, std::vector<char>& done,

@@ -573,6 +573,21 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   cols.insert(cols.end(), metrics.begin(), metrics.end());
 
   if (o.resume) check_resume(dir, config, d, o);
+  {
+    MapOptions each;
+    each.grid = o.grid;
+    each.grid_spec = o.grid_spec;
+    each.figures = false;
+    each.keep_records = true;
+    check_map_memory(each);
+    bool reachable = false;
+    for (std::size_t k = 0; k < d.points.size() && !reachable; ++k) {
+      Config c = config;
+      for (std::size_t j = 0; j < d.keys.size(); ++j) c.set(d.keys[j], d.points[k].text[j]);
+      reachable = any_reachable(o.grid, settings(c));
+    }
+    if (!reachable) refuse_unreachable(o.grid);
+  }
   StudyOutcome out;
   out.values = d.points.size();
   io::make_output_dir(o.out_dir);

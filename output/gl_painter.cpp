@@ -39,7 +39,8 @@ uniform sampler2D u_grid;
 uniform vec2 u_range;
 out vec4 o_color;
 vec4 map_color(float value) {
-  float t = clamp((value - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0);
+  float u = (value - u_range.x) / (u_range.y - u_range.x);
+  float t = u > 0.0 ? min(u, 1.0) : 0.0;
   return vec4(texture(u_texture, vec2((t * 255.0 + 0.5) / 256.0, 0.5)).rgb, 1.0);
 }
 void main() {

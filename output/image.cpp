@@ -1,15 +1,16 @@
 #include "output/image.hpp"
 
+#include <fcntl.h>
 #include <png.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <csetjmp>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 #include <string>
-#include <system_error>
 
 namespace stiffmap::output {
 namespace {
@@ -102,26 +103,40 @@ std::vector<std::uint8_t> encode_png(const Image& image) {
 
 void write_png(const Image& image, const std::filesystem::path& path) {
   const std::vector<std::uint8_t> bytes = encode_png(image);
+  write_file_durably(path, bytes.data(), bytes.size());
+}
+
+void write_file_durably(const std::filesystem::path& path, const void* data, std::size_t size) {
   std::filesystem::path tmp = path;
   tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
-    if (!file) throw std::runtime_error("cannot open " + tmp.string() + " for writing");
-    file.write(reinterpret_cast<const char*>(bytes.data()),
-               static_cast<std::streamsize>(bytes.size()));
-    file.flush();
-    if (!file) {
-      file.close();
-      std::filesystem::remove(tmp);
-      throw std::runtime_error("cannot write " + tmp.string());
-    }
+  const auto fail = [&](const std::string& what, int fd) {
+    const std::string cause = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(what + ": " + cause);
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw std::runtime_error("cannot open " + tmp.string() +
+                             " for writing: " + std::strerror(errno));
+  const auto* p = static_cast<const char*>(data);
+  for (std::size_t left = size; left > 0;) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail("cannot write " + tmp.string(), fd);
+    p += n;
+    left -= static_cast<std::size_t>(n);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot rename " + tmp.string() + " to " + path.string() + ": " +
-                             ec.message());
+  if (::fsync(fd) != 0) fail("cannot write " + tmp.string(), fd);
+  if (::close(fd) != 0) fail("cannot write " + tmp.string(), -1);
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    fail("cannot rename " + tmp.string() + " to " + path.string(), -1);
+  // The rename itself is durable only once the folder is synced.
+  const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
+  const int d = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (d >= 0) {
+    ::fsync(d);
+    ::close(d);
   }
 }
 

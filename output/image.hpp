@@ -23,9 +23,14 @@ struct Image {
   }
 };
 
-// Writes an 8-bit RGB PNG (alpha dropped). The file appears whole or not at all: it is written to
-// a temporary name in the same folder, then renamed. Throws std::runtime_error on failure.
+// Writes an 8-bit RGB PNG (alpha dropped) with write_file_durably. Throws std::runtime_error on
+// failure.
 void write_png(const Image& image, const std::filesystem::path& path);
+
+// `size` bytes at `path`, whole or not at all and durable: a temporary file in the same folder,
+// fsynced, renamed over `path`, then the folder fsynced (as io::write_file_atomically, which this
+// layer cannot include). Throws std::runtime_error naming the file and the cause.
+void write_file_durably(const std::filesystem::path& path, const void* data, std::size_t size);
 
 // Encodes to PNG bytes in memory (same encoding as write_png).
 std::vector<std::uint8_t> encode_png(const Image& image);

@@ -330,7 +330,9 @@ class Shader {
 
  private:
   Src map_color(float value) const {
-    const float t = std::clamp((value - batch_.lo) * scale_, 0.0f, 1.0f);
+    // NaN (a range of zero width in float: 0 * inf) takes the low end; clamp would pass it.
+    const float u = (value - batch_.lo) * scale_;
+    const float t = u > 0.0f ? std::min(u, 1.0f) : 0.0f;
     const Rgb& c = lut_[static_cast<int>(t * kLutSteps + 0.5f)];
     return {c.r, c.g, c.b, 255};
   }

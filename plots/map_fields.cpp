@@ -16,28 +16,36 @@ constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 
 }  // namespace
 
-MapFields::MapFields(const compare::Settings& settings, const compare::Selection& s,
-                     const compare::Grid& grid)
-    : settings_(settings), grid_(grid) {
-  const std::size_t n = grid.size();
+std::vector<int> MapFields::plotted(const compare::Selection& s) {
+  std::vector<int> ids;
   for (auto m : compare::kModels)
     for (auto v : compare::kVariants)
       if (s.has(m, v))
-        for (int q = 0; q < 3; ++q) values_[field::result(m, v, q)].assign(n, kNaNf);
+        for (int q = 0; q < 3; ++q) ids.push_back(field::result(m, v, q));
   for (auto v : compare::kVariants)
-    if (s.has(ModelKind::Fe, v)) values_[field::lowest_local(v)].assign(n, kNaNf);
+    if (s.has(ModelKind::Fe, v)) ids.push_back(field::lowest_local(v));
   if (s.fe && s.fe_error)
     for (auto v : compare::kVariants)
       if (s.has(v))
-        for (int j = 0; j < 2; ++j) values_[field::fe_error(v, j)].assign(n, kNaNf);
+        for (int j = 0; j < 2; ++j) ids.push_back(field::fe_error(v, j));
   if (s.lumped && s.fe)
     for (auto v : compare::kVariants)
       if (s.has(v)) {
-        for (int c = 0; c < 2; ++c) values_[field::deflection_error(v, c)].assign(n, kNaNf);
-        for (bool lowest : {false, true})
-          values_[field::frequency_error(v, lowest)].assign(n, kNaNf);
-        if (v == Variant::Passive) values_[field::f3_error()].assign(n, kNaNf);
+        for (int c = 0; c < 2; ++c) ids.push_back(field::deflection_error(v, c));
+        for (bool lowest : {false, true}) ids.push_back(field::frequency_error(v, lowest));
+        if (v == Variant::Passive) ids.push_back(field::f3_error());
       }
+  return ids;
+}
+
+std::uint64_t MapFields::bytes_for(const compare::Selection& s, std::uint64_t poses) {
+  return plotted(s).size() * poses * sizeof(float);
+}
+
+MapFields::MapFields(const compare::Settings& settings, const compare::Selection& s,
+                     const compare::Grid& grid)
+    : settings_(settings), grid_(grid) {
+  for (const int id : plotted(s)) values_[id].assign(grid.size(), kNaNf);
 }
 
 void MapFields::add(std::size_t k, const compare::PoseRecord& p) {

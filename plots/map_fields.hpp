@@ -4,6 +4,7 @@
 // float (a pixel needs no more), and the centre pose for the mode figure. A map of 4 million
 // lumped poses holds 6 of these fields, 96 MB, instead of its records.
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -42,6 +43,9 @@ class MapFields {
  public:
   MapFields(const compare::Settings& settings, const compare::Selection& selection,
             const compare::Grid& grid);
+  // The fields a selection plots, and the bytes they take for `poses` poses.
+  static std::vector<int> plotted(const compare::Selection& selection);
+  static std::uint64_t bytes_for(const compare::Selection& selection, std::uint64_t poses);
   // Pose k of the grid (k = iy * nx + ix).
   void add(std::size_t k, const compare::PoseRecord& p);
 

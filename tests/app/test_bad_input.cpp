@@ -122,12 +122,14 @@ TEST_F(RenderAndResume, RenderRangesMustBeFiniteAndOrdered) {
   const auto map = copy();
   const auto before = files_in(map);
   for (const std::string option : {"--deflection-range", "--frequency-range"})
-    for (const std::string range : {"0:inf", "nan:1", "5:1", "1:1", "-1e308:1e308", "a:b"}) {
+    for (const std::string range :
+         {"0:inf", "nan:1", "5:1", "1:1", "-1e308:1e308", "a:b", "0:1e-50", "0:1e-320",
+          "1e-40:1e-39", "1e-45:2e-45", "1e6:1.0000000001e6", "1e31:2e31", ""}) {
       SCOPED_TRACE(option + " " + range);
-      expect_refused(stiffmap("render " + shell_arg(map) + " " + option + " " + range, dir_),
+      expect_refused(stiffmap("render " + shell_arg(map) + " " + option + " '" + range + "'", dir_),
                      {option});
     }
-  for (const std::string half : {"inf", "-1", "1e300"}) {
+  for (const std::string half : {"inf", "-1", "1e300", "1e-40"}) {
     SCOPED_TRACE(half);
     expect_refused(stiffmap("render " + shell_arg(map) + " --error-range " + half, dir_),
                    {"--error-range"});
@@ -287,6 +289,13 @@ TEST_F(RenderAndResume, DamagedFoldersAreRefusedByRenderAndResume) {
   const auto open = empty_grid.find('[', xs), close = empty_grid.find(']', xs);
   empty_grid.erase(open + 1, close - open - 1);
   damages.push_back({"empty grid", "summary.json", empty_grid, "summary.json"});
+  for (const std::string nx : {"1000000000000", "3"}) {
+    std::string edited = summary;
+    const auto at = edited.find("\"nx\": 4");
+    ASSERT_NE(at, std::string::npos);
+    edited.replace(at, 8, "\"nx\": " + nx);
+    damages.push_back({"grid.nx " + nx, "summary.json", edited, "summary.json"});
+  }
   const std::string timings = slurp(base / "timings.csv");
   damages.push_back(
       {"timings.csv cut", "timings.csv", timings.substr(0, timings.size() - 3), "timings.csv"});
@@ -311,4 +320,166 @@ TEST_F(RenderAndResume, ResumeOfACompleteUndamagedFolderSucceeds) {
   const auto r = stiffmap(kSmallMap + " --resume --out " + shell_arg(map), dir_);
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(slurp(map / "map.csv"), map_csv);
+}
+
+namespace {
+
+// An --out holding an earlier run's files, which a refused run must leave as they were.
+fs::path prefilled(const fs::path& out) {
+  fs::create_directories(out);
+  write(out / "summary.json", "{\"an earlier\": \"summary\"}\n");
+  write(out / "map.csv", "x_mm,y_mm\n");
+  write(out / "workspace.png", "an earlier map's figure");
+  return out;
+}
+
+// `command` refused naming `named`, into a new --out (not created) and a pre-filled one (left
+// as it was).
+void expect_refused_before_writing(const std::string& command,
+                                   std::initializer_list<std::string> named, const fs::path& dir) {
+  const fs::path fresh = dir / "new", old = prefilled(dir / "old");
+  const auto before = files_in(old);
+  expect_refused(stiffmap(command + " --out " + shell_arg(fresh), dir), named);
+  EXPECT_FALSE(fs::exists(fresh));
+  expect_refused(stiffmap(command + " --out " + shell_arg(old), dir), named);
+  EXPECT_EQ(files_in(old), before) << "the pre-filled --out is left as it was";
+}
+
+}  // namespace
+
+TEST(BadInput, RegionsWhoseGridOverflowsOrRepeatsAreRefusedInEveryCommand) {
+  const auto dir = scratch();
+  const std::vector<std::string> commands = {
+      "map --grid 5x3", "budget --grid 5x3", "converge --grid 5x3 --elements 1,2",
+      "study --param material.E_GPa --values 60,70 --grid 5x3"};
+  for (const auto& command : commands)
+    for (const std::string region : {"-1e308:1e308,450:650", "100:100.00000000000003,450:650",
+                                     "-250:250,550:550.0000000000001", "-250:250,-1e308:1e308"}) {
+      SCOPED_TRACE(command + " --region " + region);
+      expect_refused_before_writing(command + " --region " + region, {"--region"}, dir);
+    }
+  for (const std::string command : {"map", "study --param material.E_GPa --values 60,70"}) {
+    SCOPED_TRACE(command);
+    expect_refused_before_writing(command + " --region -1e308:1e308,450:650 --step 5", {"--region"},
+                                  dir);
+  }
+}
+
+TEST(BadInput, StudyAndBudgetOutsideTheWorkspaceAreRefusedBeforeWriting) {
+  const auto dir = scratch();
+  for (const std::string command :
+       {"budget --grid 2x2", "study --param material.E_GPa --values 60,70 --grid 2x2",
+        "study --param links.l1.length_mm --values 300,350 --grid 2x2",
+        "converge --grid 2x2 --elements 1,2"}) {
+    SCOPED_TRACE(command);
+    expect_refused_before_writing(command + " --region 2000:2100,2000:2100", {"--region", "none"},
+                                  dir);
+  }
+}
+
+TEST(BadInput, ConvergeRepeatsAreBounded) {
+  const auto dir = scratch();
+  for (const std::string repeats : {"1001", "1000000000", "0", "-1"}) {
+    SCOPED_TRACE(repeats);
+    expect_refused_before_writing("converge --grid 2x2 --elements 1,2 --repeats " + repeats,
+                                  {"--repeats", "1000"}, dir);
+  }
+}
+
+// Files of a map folder that are no regular file, or cannot be read: `render` and `--resume`
+// refuse them naming the file, without blocking on a FIFO, and change nothing.
+TEST_F(RenderAndResume, MapFolderFilesAreReadOnlyWhenRegularAndReadable) {
+  const fs::path base = copy();
+  struct Case {
+    std::string what, file, named;
+  };
+  const std::vector<Case> cases = {{"fifo", "summary.json", "summary.json: is not a regular file"},
+                                   {"fifo", "map.csv", "map.csv: is not a regular file"},
+                                   {"fifo", "timings.csv", "timings.csv: is not a regular file"},
+                                   {"folder", "summary.json", "summary.json: is a folder"},
+                                   {"folder", "map.csv", "map.csv: is a folder"},
+                                   {"mem", "summary.json", "summary.json: cannot read it"}};
+  int n = 0;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.what + " as " + c.file);
+    const fs::path folder = dir_ / ("odd" + std::to_string(n++));
+    fs::copy(base, folder, fs::copy_options::recursive);
+    fs::remove(folder / c.file);
+    if (c.what == "fifo")
+      ASSERT_EQ(::mkfifo((folder / c.file).c_str(), 0600), 0);
+    else if (c.what == "folder")
+      fs::create_directories(folder / c.file / "inside");
+    else
+      fs::create_symlink("/proc/self/mem", folder / c.file);
+    const auto before = files_in(folder);
+    expect_refused(stiffmap("render " + shell_arg(folder), dir_), {c.named});
+    EXPECT_EQ(files_in(folder), before) << "render wrote nothing";
+    expect_refused(stiffmap(kSmallMap + " --resume --out " + shell_arg(folder), dir_), {c.named});
+    EXPECT_EQ(files_in(folder), before) << "--resume wrote nothing";
+  }
+}
+
+TEST(BadInput, EmptyValuesAreRefusedNotTakenForOptionsLeftOut) {
+  const auto dir = scratch();
+  struct Case {
+    std::string command, option;
+  };
+  for (const Case& c :
+       std::vector<Case>{{"map --grid ''", "--grid"},
+                         {"map --grid 5x3 --model ''", "--model"},
+                         {"map --grid 5x3 --region ''", "--region"},
+                         {"budget --steps ''", "--steps"},
+                         {"budget --grid ''", "--grid"},
+                         {"converge --grid '' --elements 1,2", "--grid"},
+                         {"converge --grid 2x2 --elements ''", "--elements"},
+                         {"study --param material.E_GPa --values 60,70 --grid ''", "--grid"},
+                         {"study --param material.E_GPa --values ''", "--values"}}) {
+    SCOPED_TRACE(c.command);
+    expect_refused_before_writing(c.command, {c.option + " ''"}, dir);
+  }
+  const auto before = files_in(dir);
+  for (const std::string command : {"point 0 550 --vtu ''", "point '' 550"}) {
+    SCOPED_TRACE(command);
+    const auto r = stiffmap(command, dir);
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_NE(r.err.find("''"), std::string::npos) << r.err;
+  }
+  auto strip = [](std::map<std::string, std::string> files) {
+    files.erase("stdout.txt");
+    files.erase("stderr.txt");
+    return files;
+  };
+  EXPECT_EQ(strip(files_in(dir)), strip(before)) << "point wrote nothing";
+}
+
+TEST(BadInput, MessagesShowTheValueGiven) {
+  const auto dir = scratch();
+  expect_refused_before_writing("map --grid 5x3 --checkpoint nan", {"--checkpoint nan"}, dir);
+  expect_refused_before_writing("budget --grid 5x3 --checkpoint nan", {"--checkpoint nan"}, dir);
+  expect_refused_before_writing(
+      "study --param material.E_GPa --range 60:80 --samples -1 --grid 2x2", {"--samples -1"}, dir);
+  expect_refused_before_writing("study --param material.E_GPa --range 60:80 --samples 0 --grid 2x2",
+                                {"--samples 0"}, dir);
+}
+
+// A grid whose figure fields or kept records would exceed the memory limit is refused at once,
+// with the bytes it would need.
+TEST(BadInput, GridsNeedingTooMuchMemoryAreRefusedWithTheBytes) {
+  const auto dir = scratch();
+  for (const std::string command :
+       {"map --grid 10000x10000", "map --grid 10000x10000 --model lumped",
+        "study --param material.E_GPa --values 60,70 --grid 10000x10000",
+        "budget --grid 10000x10000"}) {
+    SCOPED_TRACE(command);
+    expect_refused_before_writing(command, {"--grid 10000x10000", "bytes", "limit"}, dir);
+  }
+}
+
+TEST_F(RenderAndResume, RenderSizeRefusalsNameTheBytes) {
+  const auto map = copy();
+  const auto before = files_in(map);
+  expect_refused(
+      stiffmap("render " + shell_arg(map) + " --width 2147483647 --height 2147483647", dir_),
+      {"--width 2147483647", "bytes"});
+  EXPECT_EQ(files_in(map), before) << "nothing written";
 }

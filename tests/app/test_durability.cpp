@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -121,4 +122,58 @@ TEST(Durability, KilledMapResumesToTheSameBytes) {
   }
   fs::remove_all(whole);
   fs::remove_all(killed);
+}
+
+// SIGINT during converge's timing repeats (1000 a pose and mesh here, tens of seconds) stops it
+// within a second or two, exit 130.
+TEST(Durability, ConvergeStopsOnSigintInsideItsRepeats) {
+  const auto out = scratch("converge");
+  for (const int sig : {SIGINT, SIGTERM}) {
+    fs::remove_all(out);
+    const pid_t pid = spawn({"converge", "--grid", "2x2", "--elements", "1,64", "--repeats", "1000",
+                             "--threads", "1", "--out", out.string()});
+    ASSERT_GT(pid, 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const auto t0 = std::chrono::steady_clock::now();
+    ::kill(pid, sig);
+    const int raw = wait_status(pid);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(WIFEXITED(raw)) << strsignal(sig);
+    EXPECT_EQ(WEXITSTATUS(raw), 130) << strsignal(sig);
+    EXPECT_LT(s, 5) << "seconds from the signal to the exit";
+  }
+  fs::remove_all(out);
+}
+
+// Each figure is written to a temporary file that is fsynced before its rename, and the folder
+// is fsynced after it (seen with strace, skipped without it).
+TEST(Durability, FiguresAreSyncedBeforeAndAfterTheirRename) {
+  if (std::system("command -v strace >/dev/null 2>&1") != 0) GTEST_SKIP() << "no strace";
+  const auto dir = scratch("figures");
+  fs::create_directories(dir);
+  const fs::path map = dir / "map", log = dir / "trace.txt";
+  ASSERT_EQ(WEXITSTATUS(wait_status(spawn({"map", "--grid", "4x3", "--region", "-100:100,500:600",
+                                           "--model", "lumped", "--out", map.string()}))),
+            0);
+  const std::string cmd = "strace -f -qq -e trace=fsync,rename,renameat,renameat2 -o " +
+                          log.string() + " " + STIFFMAP_BINARY + " render " + map.string() +
+                          " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::istringstream trace(slurp(log));
+  // Between two renames of figures: the folder's fsync after the first, the file's before the
+  // second.
+  std::size_t pngs = 0, fsyncs = 0;
+  for (std::string line; std::getline(trace, line);) {
+    if (line.find("fsync(") != std::string::npos) {
+      ++fsyncs;
+    } else if (line.find("rename") != std::string::npos &&
+               line.find(".png\"") != std::string::npos) {
+      EXPECT_GE(fsyncs, pngs == 0 ? 1u : 2u) << line;
+      ++pngs;
+      fsyncs = 0;
+    }
+  }
+  EXPECT_GE(fsyncs, 1u) << "the folder is fsynced after the last rename";
+  EXPECT_GE(pngs, 3u);
+  fs::remove_all(dir);
 }

@@ -43,6 +43,9 @@ TEST(ExportCcx, BadInputIsRefusedAndNothingIsWritten) {
   cli::expect_refused(cli::stiffmap("export-ccx 0 550 --set fe.mass=lumped --out " + out, dir),
                       {"fe.mass", "consistent"});
   cli::expect_refused(cli::stiffmap("export-ccx 0 x550 --out " + out, dir), {"Y_MM=x550"});
+  cli::expect_refused(cli::stiffmap("export-ccx 0 550 --out /proc/stiffmap_x.inp", dir),
+                      {"--out /proc/stiffmap_x.inp", "cannot create a file"});
+  cli::expect_refused(cli::stiffmap("export-ccx 0 550 --out ''", dir), {"--out"});
   const cli::Run far = cli::stiffmap("export-ccx 0 2000 --out " + out, dir);
   EXPECT_EQ(far.status, 3) << far.err;
   // Only the runs' own stdout/stderr captures are new.

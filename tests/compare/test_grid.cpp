@@ -64,3 +64,18 @@ TEST(Grid, MoreThanAHundredMillionPosesOrAMillionAlongAnAxisIsRefused) {
   EXPECT_THROW(make_grid("-250:250,450:650", 0, "10001x10000"), std::invalid_argument);
   EXPECT_EQ(make_grid("-250:250,450:650", 0, "10000x10000").size(), 100000000u);
 }
+
+TEST(Grid, RegionsWhoseValuesOverflowOrRepeatAreRefused) {
+  for (const char* region : {"-1e308:1e308,450:650", "-250:250,-1e308:1e308",
+                             "100:100.00000000000003,450:650", "-250:250,550:550.0000000000001"}) {
+    SCOPED_TRACE(region);
+    try {
+      make_grid(region, 0, "5x3");
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--region"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(make_grid("-1e308:1e308,450:650", 5, ""), std::invalid_argument);
+  EXPECT_EQ(make_grid("100:100.0001,450:650", 0, "5x3").size(), 15u);
+}

@@ -91,6 +91,18 @@ TEST(Raster, ConstantCellsHaveTheColourMapsColour) {
   }
 }
 
+// A range of zero width in float (1e-50 wide) gives NaN positions on the map: they take its low
+// end instead of reading outside the colour table.
+TEST(Raster, ARangeOfNoWidthInFloatColoursWithTheLowEnd) {
+  for (const double hi : {1e-50, 0.0}) {
+    so::Canvas c(40, 30);
+    const double v[4] = {0, 0, 0, 0};
+    c.field_cell(3.4, 2.2, 36.9, 27.5, v, so::viridis(), 0, hi);
+    const so::Image image = so::raster_scene(c.scene());
+    EXPECT_LE(channel_gap(image.at(20, 15), so::viridis().at(0)), 1);
+  }
+}
+
 TEST(Raster, TranslucentColourBlendsAndClipHolds) {
   so::Canvas c(40, 40);
   c.set_clip(so::ClipRect{10, 10, 30, 30});
