@@ -1,4 +1,5 @@
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -7,6 +8,7 @@
 #include "jobs/converge.hpp"
 #include "jobs/progress.hpp"
 #include "jobs/runner.hpp"
+#include "mesh/memory.hpp"
 #include "mesh/options.hpp"
 
 namespace stiffmap::app {
@@ -22,10 +24,11 @@ std::vector<int> parse_elements(const std::string& text) {
     const auto res = std::from_chars(item.data(), item.data() + item.size(), n);
     if (item.empty() || res.ec != std::errc() || res.ptr != item.data() + item.size() || n < 1 ||
         n > mesh::kMaxElementsPerMember)
-      throw std::invalid_argument("--elements " + text + ": \"" + item +
-                                  "\" is not a whole number of elements from 1 to " +
-                                  std::to_string(mesh::kMaxElementsPerMember) +
-                                  "; give an increasing list, e.g. --elements 1,2,4,8,16,32,64");
+      throw std::invalid_argument(
+          "--elements " + text + ": \"" + item + "\" is not a whole number of elements from 1 to " +
+          std::to_string(mesh::kMaxElementsPerMember) + " (an FE evaluator takes about " +
+          std::to_string(std::lround(mesh::evaluator_bytes(mesh::kMaxElementsPerMember) / 1e6)) +
+          " MB there); give an increasing list, e.g. --elements 1,2,4,8,16,32,64");
     out.push_back(n);
     a = b + 1;
   }

@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include "mechanism/kinematics.hpp"
 #include "mechanism/model.hpp"
 #include "mechanism/table1.hpp"
+#include "mesh/memory.hpp"
 #include "mesh/options.hpp"
 
 namespace stiffmap::io {
@@ -299,9 +301,24 @@ std::string allowed(const KeyDef& d) {
   return "";
 }
 
+std::string bytes_text(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", bytes);
+  return buf;
+}
+
 [[noreturn]] void reject(const std::string& source, const KeyDef& d, const std::string& given) {
+  std::string memory;
+  if (d.key == "fe.elements_per_link") {
+    const double n = std::strtod(given.c_str(), nullptr);
+    memory = "; at " + std::to_string(mesh::kMaxElementsPerMember) +
+             " elements a link an FE evaluator takes about " +
+             bytes_text(mesh::evaluator_bytes(mesh::kMaxElementsPerMember)) + " bytes";
+    if (n > mesh::kMaxElementsPerMember)
+      memory += ", at " + given + " about " + bytes_text(mesh::evaluator_bytes(n));
+  }
   throw ConfigError(source + ": " + d.key + " = " + given + " is not allowed: expected " +
-                    allowed(d) + " (" + d.doc + ")");
+                    allowed(d) + " (" + d.doc + ")" + memory);
 }
 
 void check_value(const std::string& source, const KeyDef& d, const Value& v) {
@@ -456,7 +473,10 @@ void check_element_length(const Config& config, const Settings& s) {
   throw ConfigError("fe.element_length_mm = " + format_value(config.get("fe.element_length_mm")) +
                     " splits the longest member (" + format_number(longest * 1e3) +
                     " mm) into more than " + std::to_string(mesh::kMaxElementsPerMember) +
-                    " elements: give at least " +
+                    " elements (a mesh that would take about " +
+                    bytes_text(mesh::evaluator_bytes(n)) + " bytes an FE evaluator, " +
+                    bytes_text(mesh::evaluator_bytes(mesh::kMaxElementsPerMember)) +
+                    " at the limit): give at least " +
                     format_number(longest * 1e3 / mesh::kMaxElementsPerMember) +
                     " mm, or 0 to use fe.elements_per_link");
 }

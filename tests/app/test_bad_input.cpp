@@ -91,10 +91,10 @@ TEST(BadInput, IntegerKeysBeyondTheirTypeOrTheMeshLimitAreRefused) {
   for (const std::string set : {"fe.elements_per_link=10001", "fe.element_length_mm=1e-300"}) {
     SCOPED_TRACE(set);
     const auto r = stiffmap("--set " + set + " point 0 550", dir);
-    expect_refused(r, {set.substr(0, set.find('='))});
+    expect_refused(r, {set.substr(0, set.find('=')), "bytes"});
   }
   const auto converge = stiffmap("converge --elements 1,100000 --out " + shell_arg(out), dir);
-  expect_refused(converge, {"--elements"});
+  expect_refused(converge, {"--elements", "MB"});
   EXPECT_FALSE(fs::exists(out));
   write(dir / "big.toml", "[fe]\nmodes = 9223372036854775808\n");
   const auto r =

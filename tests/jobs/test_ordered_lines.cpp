@@ -54,7 +54,9 @@ TEST(OrderedLines, HeldBytesStayWithinTheLimitAndTheOutputIsInGridOrder) {
       SCOPED_TRACE(std::to_string(threads) + " threads, " + std::to_string(max_bytes) + " bytes");
       const auto [got, peak] = run(threads, 2 * threads + 2, max_bytes, 1000);
       EXPECT_EQ(got, want);
-      if (max_bytes < (1u << 30)) EXPECT_LE(peak, std::max<std::size_t>(max_bytes, 1000) + 1000);
+      if (max_bytes < (1u << 30)) {
+        EXPECT_LE(peak, std::max<std::size_t>(max_bytes, 1000) + 1000);
+      }
     }
   EXPECT_LE(whole_peak, 2000u);
 }
