@@ -14,8 +14,18 @@ constexpr std::size_t kBuffer = 1 << 20;
 }
 
 AppendFile::AppendFile(const std::string& path, bool truncate, std::uint64_t keep) : path_(path) {
-  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | (truncate ? O_TRUNC : 0), 0644);
+  // Non-blocking until it is known to be a regular file: opening a FIFO would wait for a reader.
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | O_NONBLOCK | O_NOCTTY, 0644);
   if (fd_ < 0) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  struct stat st {};
+  const int flags = ::fcntl(fd_, F_GETFL);
+  if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode) || flags < 0 ||
+      ::fcntl(fd_, F_SETFL, flags & ~O_NONBLOCK) != 0 || (truncate && ::ftruncate(fd_, 0) != 0)) {
+    const std::string cause = S_ISREG(st.st_mode) ? std::strerror(errno)
+                                                  : "not a regular file (a FIFO, socket or device)";
+    ::close(fd_);
+    throw std::runtime_error("cannot write " + path + ": " + cause);
+  }
   if (!truncate) {
     if (::ftruncate(fd_, static_cast<off_t>(keep)) != 0 ||
         ::lseek(fd_, static_cast<off_t>(keep), SEEK_SET) < 0) {

@@ -72,6 +72,15 @@ void check_file_creatable(const std::string& path, const std::string& option) {
   ::close(fd);
 }
 
+void check_regular_or_absent(const std::string& path, const std::string& option) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode)) return;
+  throw std::invalid_argument(
+      option + ": " + path + " " +
+      (S_ISDIR(st.st_mode) ? "is a folder" : "is not a regular file (a FIFO, socket or device)") +
+      "; remove it or choose another " + option);
+}
+
 void make_output_dir(const std::string& path, const std::string& option) {
   namespace fs = std::filesystem;
   const std::string what = option + " \"" + path + "\": ";

@@ -33,6 +33,11 @@ std::string read_file(const std::string& path);
 // std::invalid_argument naming the option, the path and the cause.
 void check_file_creatable(const std::string& path, const std::string& option);
 
+// A file a job appends to or replaces in its folder must be a regular file or absent: a FIFO
+// would block the job, a folder fail it after the folder was changed. Throws
+// std::invalid_argument naming the option, the file and the fix.
+void check_regular_or_absent(const std::string& path, const std::string& option = "--out");
+
 void make_output_dir(const std::string& path, const std::string& option = "--out");
 
 }  // namespace stiffmap::io

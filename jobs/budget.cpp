@@ -171,6 +171,7 @@ BudgetOutcome run_budget(const io::Config& config, const compare::Settings& sett
     keep = r.end_bytes;
     out.recovered = r.dropped;
   }
+  io::check_regular_or_absent(csv_path.string());
   io::make_output_dir(o.out_dir);
 
   const auto manifest = [&](bool complete, std::uint64_t bytes) {

@@ -229,6 +229,8 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
     keep = r.end;
     out.recovered = r.dropped;
   }
+  io::check_regular_or_absent(map_path.string());
+  io::check_regular_or_absent(timing_path.string());
   io::make_output_dir(o.out_dir);
 
   const auto manifest = [&](bool complete, std::uint64_t map_bytes, std::uint64_t timing_bytes) {

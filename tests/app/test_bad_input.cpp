@@ -483,3 +483,30 @@ TEST_F(RenderAndResume, RenderSizeRefusalsNameTheBytes) {
       {"--width 2147483647", "bytes"});
   EXPECT_EQ(files_in(map), before) << "nothing written";
 }
+
+// A file a job appends to that is a FIFO or a folder in --out: refused before the folder is
+// changed (a FIFO once blocked the map for ever, after its older figures were removed).
+TEST(BadInput, OutputFilesThatAreNoRegularFileAreRefusedBeforeWriting) {
+  const auto dir = scratch();
+  struct Case {
+    std::string command, file;
+  };
+  int n = 0;
+  for (const Case& c : std::vector<Case>{{"map --grid 5x3", "map.csv"},
+                                         {"map --grid 5x3", "timings.csv"},
+                                         {"budget --grid 2x2", "budget.csv"}})
+    for (const bool fifo : {true, false}) {
+      SCOPED_TRACE(c.command + ", " + c.file + (fifo ? " a FIFO" : " a folder"));
+      const fs::path out = prefilled(dir / ("out" + std::to_string(n++)));
+      fs::remove(out / c.file);
+      if (fifo) {
+        ASSERT_EQ(::mkfifo((out / c.file).c_str(), 0600), 0);
+      } else {
+        fs::create_directories(out / c.file);
+        write(out / c.file / "inside", "x");
+      }
+      const auto before = files_in(out);
+      expect_refused(stiffmap(c.command + " --out " + shell_arg(out), dir), {c.file, "--out"});
+      EXPECT_EQ(files_in(out), before);
+    }
+}
