@@ -11,6 +11,9 @@
 
 namespace stiffmap::jobs {
 
+// At most this many timed solves per pose and mesh (--repeats): beyond it a run takes hours.
+inline constexpr int kMaxRepeats = 1000;
+
 struct ConvergeOptions {
   compare::Grid grid;
   std::string grid_spec;  // as the user gave it, for the summary

@@ -631,6 +631,18 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   cols.insert(cols.end(), metrics.begin(), metrics.end());
 
   Ranks* const ranks = o.ranks && o.ranks->size() > 1 ? o.ranks : nullptr;
+  {
+    MapOptions each;
+    each.grid = o.grid;
+    each.grid_spec = o.grid_spec;
+    each.figures = false;
+    each.keep_records = true;
+    check_map_memory(each);
+    bool reachable = false;
+    for (std::size_t k = 0; k < d.points.size() && !reachable; ++k)
+      reachable = any_reachable(o.grid, settings(point_config(config, d, k)));
+    if (!reachable) refuse_unreachable(o.grid);
+  }
   StudyOutcome out;
   out.values = d.points.size();
   if (ranks && !ranks->root()) {
@@ -646,7 +658,6 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
   InterruptGuard guard;
   std::string csv = csv_header(cols) + "\n";
   nlohmann::json rows = nlohmann::json::array();
-  // study.csv and summary.json (the manifest --resume checks), rewritten after every point.
   // An MPI run: what rank 0 received from the other ranks, and its time writing it.
   std::mutex mutex;
   std::size_t points_elsewhere = 0, bytes_elsewhere = 0;
