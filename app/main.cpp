@@ -151,8 +151,8 @@ int main(int argc, char** argv) {
                    "updated): what a kill or a power loss can cost, at most")
       ->capture_default_str();
   map_cmd->add_flag("--no-fe-error", map.no_fe_error,
-                    "skip the FE's discretisation-error estimate (a second FE solve on the half "
-                    "mesh, n/2 elements a link)");
+                    "skip the FE's discretisation-error estimate (FE solves on the half mesh, "
+                    "n/2 elements a link, and the quarter mesh for the observed order)");
   map_cmd->add_flag("--no-figures", map.no_figures,
                     "write map.csv, timings.csv and summary.json only (timing runs)");
   app::BudgetArgs budget;

@@ -69,7 +69,9 @@ struct Evaluator::Impl {
         consistent(s.mech, lumped::Options{lumped::PassiveInertia::Consistent}),
         fe(s.mech, s.fe),
         has_half(sel.fe && sel.fe_error && half_mesh(s.fe, half_options)),
-        fe_half(s.mech, half_options) {}
+        fe_half(s.mech, half_options),
+        has_quarter(has_half && half_mesh(half_options, quarter_options)),
+        fe_quarter(s.mech, quarter_options) {}
 
   Settings settings;
   Selection selection;
@@ -85,6 +87,10 @@ struct Evaluator::Impl {
   bool has_half;
   mesh::Model fe_half;  // n/2 elements a link, for the discretisation error
   mesh::Data fe_half_data;
+  mesh::Options quarter_options;
+  bool has_quarter;
+  mesh::Model fe_quarter;  // n/4 elements a link, for the observed order of that error
+  mesh::Data fe_quarter_data;
 };
 
 namespace {
@@ -108,25 +114,6 @@ void name_modes(VariantResult& r) {
     r.mode_part.push_back(p);
     r.mode_part_share.push_back(shares[static_cast<std::size_t>(p)]);
   }
-}
-
-// The estimate of the FE's discretisation error at this pose from the half mesh's solve.
-void estimate_error(const mesh::Result& fine, const mesh::Result& coarse, int order, double L5,
-                    VariantResult& out) {
-  const std::size_t k = fine.frequencies_hz.size();
-  out.frequency_disc_rel.assign(k, std::numeric_limits<double>::quiet_NaN());
-  out.deflection_disc_rel = std::numeric_limits<double>::quiet_NaN();
-  if (!coarse.status.ok()) return;
-  const auto match = match_modes(fine.member_energy, fine.frequencies_hz, coarse.member_energy,
-                                 coarse.frequencies_hz);
-  for (std::size_t j = 0; j < k; ++j)
-    if (match[j] >= 0)
-      out.frequency_disc_rel[j] =
-          richardson_rel(fine.frequencies_hz[j], coarse.frequencies_hz[match[j]], order);
-  const auto size = [L5](const Eigen::Vector3d& d) {
-    return Eigen::Vector3d(d(0), d(1), L5 * d(2)).norm();
-  };
-  out.deflection_disc_rel = richardson_rel(size(fine.deflection), size(coarse.deflection), order);
 }
 
 }  // namespace
@@ -188,9 +175,19 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
       if (st.ok() && m.has_half) {
         const auto t = Clock::now();
         if (!warm) m.fe_half_data.mesh(mv).clear_warm_start();
-        (void)mesh::evaluate(m.fe_half, m.fe_half_data, md, mv, below_hz);  // status in the result
-        estimate_error(m.fe_data.result(mv), m.fe_half_data.result(mv),
-                       frequency_order(m.settings.fe), m.settings.mech.link[5].length, out.r[1][v]);
+        // The statuses are in the results.
+        (void)mesh::evaluate(m.fe_half, m.fe_half_data, md, mv, below_hz);
+        const mesh::Result* quarter = nullptr;
+        if (m.has_quarter) {
+          if (!warm) m.fe_quarter_data.mesh(mv).clear_warm_start();
+          (void)mesh::evaluate(m.fe_quarter, m.fe_quarter_data, md, mv, below_hz);
+          quarter = &m.fe_quarter_data.result(mv);
+        }
+        DiscretisationError e = estimate_discretisation_error(
+            m.fe_data.result(mv), m.fe_half_data.result(mv), quarter,
+            frequency_order(m.settings.fe), m.settings.mech.link[5].length);
+        out.r[1][v].frequency_disc_rel = std::move(e.frequency_rel);
+        out.r[1][v].deflection_disc_rel = e.deflection_rel;
         out.r[1][v].disc_seconds = seconds_since(t);
       }
     }

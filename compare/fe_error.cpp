@@ -18,10 +18,55 @@ bool half_mesh(const mesh::Options& fine, mesh::Options& half) {
 
 int frequency_order(const mesh::Options& o) { return o.mass == fem::MassKind::Lumped ? 2 : 4; }
 
-double richardson_rel(double fine, double coarse, int order) {
+double richardson_rel(double fine, double coarse, double order) {
   if (!std::isfinite(fine) || !std::isfinite(coarse) || fine == 0)
     return std::numeric_limits<double>::quiet_NaN();
   return (coarse - fine) / (std::pow(2.0, order) - 1) / std::abs(fine);
+}
+
+double estimated_order(double fine, double half, double quarter, int order) {
+  if (!std::isfinite(fine) || !std::isfinite(half) || !std::isfinite(quarter)) return order;
+  const double d1 = half - fine, d2 = quarter - half;
+  // Differences within a few hundred ulps of the value are round-off, not discretisation.
+  const double floor = 1e-13 * std::abs(fine);
+  if (std::abs(d1) <= floor || std::abs(d2) <= floor || (d1 > 0) != (d2 > 0)) return order;
+  const double p = std::log2(d2 / d1);
+  return p >= 0.5 * order && p <= order ? p : order;
+}
+
+DiscretisationError estimate_discretisation_error(const mesh::Result& fine,
+                                                  const mesh::Result& half,
+                                                  const mesh::Result* quarter, int order,
+                                                  double L5) {
+  DiscretisationError out;
+  const std::size_t k = fine.frequencies_hz.size();
+  out.frequency_rel.assign(k, std::numeric_limits<double>::quiet_NaN());
+  const auto usable = [](const mesh::Result& r) {
+    return r.status.ok() &&
+           (r.certificate.certified() || r.certificate.status == fem::Certification::NotChecked);
+  };
+  if (!usable(half)) return out;
+  const auto match =
+      match_modes(fine.member_energy, fine.frequencies_hz, half.member_energy, half.frequencies_hz);
+  std::vector<int> match_quarter;
+  if (quarter && usable(*quarter))
+    match_quarter = match_modes(half.member_energy, half.frequencies_hz, quarter->member_energy,
+                                quarter->frequencies_hz);
+  for (std::size_t j = 0; j < k && j < match.size(); ++j) {
+    if (match[j] < 0) continue;
+    const std::size_t h = static_cast<std::size_t>(match[j]);
+    double p = order;
+    if (h < match_quarter.size() && match_quarter[h] >= 0)
+      p = estimated_order(fine.frequencies_hz[j], half.frequencies_hz[h],
+                          quarter->frequencies_hz[static_cast<std::size_t>(match_quarter[h])],
+                          order);
+    out.frequency_rel[j] = richardson_rel(fine.frequencies_hz[j], half.frequencies_hz[h], p);
+  }
+  const auto size = [L5](const Eigen::Vector3d& d) {
+    return Eigen::Vector3d(d(0), d(1), L5 * d(2)).norm();
+  };
+  out.deflection_rel = richardson_rel(size(fine.deflection), size(half.deflection), order);
+  return out;
 }
 
 std::vector<int> match_modes(const Eigen::MatrixXd& fine, const std::vector<double>& fine_hz,
