@@ -102,6 +102,13 @@ int run_converge(const io::Config& config, const compare::Settings& settings,
                 h["elements_per_link"][1].get<double>());
   }
   std::printf("results in %s/\n", args.out.c_str());
+  if (r.fe_uncertified > 0) {
+    std::cerr << "stiffmap converge: " << r.fe_uncertified
+              << " FE solves are not certified or failed (fe_*_certified = 0 in convergence.csv; "
+                 "counts under fe_certificate in summary.json): those numbers, and the errors "
+                 "against them, are unverified\n";
+    return kExitFailure;
+  }
   return kExitOk;
 }
 

@@ -112,6 +112,13 @@ int run_study(const io::Config& config, const compare::Settings&, const StudyArg
       "(passive chain; errors lumped against FE; local first: fraction of poses whose "
       "lowest FE mode has no lumped counterpart%s)\nresults in %s/\n",
       single ? "" : "; each point's values are in study.csv", args.out.c_str());
+  if (r.fe_uncertified_points > 0) {
+    std::cerr << "stiffmap study: " << r.fe_uncertified_points << " of " << r.values << " " << what
+              << " have FE results not certified or failed (fe_*_not_certified_poses, "
+                 "fe_*_failed_poses in study.csv; fe_certificate in summary.json): those numbers "
+                 "are unverified\n";
+    return kExitFailure;
+  }
   return kExitOk;
 }
 

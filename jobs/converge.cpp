@@ -76,7 +76,10 @@ Measured measure(Evaluator& ev, double x, double y, const ConvergeOptions& o) {
 
 // One line of convergence.csv, computed once: the CSV row and the summary are both read off it.
 struct ConvergeVariant {
-  double dofs, f_hz[3], lowest_hz, f_rel[3], compliance_rel;
+  // certified: 1, or 0 when the FE is not certified or failed at a reachable pose (failed says
+  // which); NaN at an unreachable pose.
+  double dofs, certified, f_hz[3], lowest_hz, f_rel[3], compliance_rel;
+  bool failed;
   double lumped_hz[3], lumped_rel[3], lumped_compliance_rel;
   double fe_us, stage_us[5], repeats, lumped_us;
 };
@@ -99,6 +102,8 @@ ConvergeRow make_row(const Measured& m, const Measured& ref, int elements, doubl
     for (int i = 0; i < 3; ++i) c.f_hz[i] = c.f_rel[i] = c.lumped_hz[i] = c.lumped_rel[i] = kNaN;
     const int nl = pose_dofs(v);
     c.dofs = fe.computed ? fe.dofs : kNaN;
+    c.failed = reachable && !fe.computed;
+    c.certified = !reachable ? kNaN : fe.computed && fe.certified ? 1.0 : 0.0;
     for (int i = 0; i < nl; ++i) c.f_hz[i] = paired_frequency(fe, i);
     c.lowest_hz = fe.computed && !fe.frequencies_hz.empty() ? fe.frequencies_hz[0] : kNaN;
     for (int i = 0; i < nl; ++i)
@@ -142,6 +147,7 @@ std::vector<Col> convergence_columns() {
       return t;
     };
     add(fe + "dofs", "1", K::Size, [=](const ConvergeRow& r) { return V(r).dofs; });
+    add(fe + "certified", "1", K::Value, [=](const ConvergeRow& r) { return V(r).certified; });
     for (int i = 0; i < nl; ++i)
       add(fe + f(i) + "_hz", "Hz", K::Value, [=](const ConvergeRow& r) { return V(r).f_hz[i]; });
     add(fe + "lowest_hz", "Hz", K::Value, [=](const ConvergeRow& r) { return V(r).lowest_hz; });
@@ -200,6 +206,27 @@ void check(const ConvergeOptions& o) {
   if (o.grid.size() == 0) throw std::invalid_argument("--grid: no poses");
 }
 
+// Per variant, the reachable poses whose FE solve is certified, not certified, failed.
+nlohmann::json certificate_counts(const std::vector<ConvergeRow>& rows,
+                                  const std::vector<std::size_t>& which) {
+  nlohmann::json out = nlohmann::json::object();
+  for (int vi = 0; vi < 2; ++vi) {
+    std::size_t ok = 0, not_ok = 0, failed = 0;
+    for (auto r : which) {
+      const ConvergeVariant& c = rows[r].v[vi];
+      if (c.failed)
+        ++failed;
+      else if (c.certified == 1)
+        ++ok;
+      else if (c.certified == 0)
+        ++not_ok;
+    }
+    out[std::string("fe_") + name(kVariants[vi])] = {
+        {"certified", ok}, {"not_certified", not_ok}, {"failed", failed}};
+  }
+  return out;
+}
+
 }  // namespace
 
 nlohmann::json summarize_convergence(const std::vector<ConvergeRow>& rows_in) {
@@ -255,6 +282,7 @@ nlohmann::json summarize_convergence(const std::vector<ConvergeRow>& rows_in) {
     m["errors"] = errors;
     m["timing_us"] = timing;
     m["fe_size"] = size;
+    m["fe_certificate"] = certificate_counts(rows_in, rows[n]);
     meshes.push_back(m);
   }
 
@@ -290,6 +318,9 @@ nlohmann::json summarize_convergence(const std::vector<ConvergeRow>& rows_in) {
 
   nlohmann::json s;
   s["meshes"] = meshes;
+  std::vector<std::size_t> all(rows_in.size());
+  for (std::size_t r = 0; r < all.size(); ++r) all[r] = r;
+  s["fe_certificate"] = certificate_counts(rows_in, all);
   s["observed_order"] = orders;
   s["observed_order_note"] =
       "order between consecutive meshes from the worst pose's error against the finest mesh; a "
@@ -411,6 +442,9 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
       {"fe_*_compliance_rel",
        "|C - C_finest|_F / |C_finest|_F, rotations scaled by L5 so that every entry is m/N"},
       {"lumped_*_rel", "(lumped - FE at this mesh) / |FE at this mesh|"},
+      {"fe_*_certified",
+       "1: the FE solve's Sturm count and residuals passed (docs/mesh.md, \"Certificate\"); 0: "
+       "not certified or failed; its numbers, and every error against it, are unverified"},
       {"timing_us", "microseconds per pose and variant"}};
 
   const fs::path dir(o.out_dir);
@@ -424,6 +458,9 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
     // Figures of an earlier run would not match these files.
     for (const char* f : {"convergence.png", "cost_accuracy.png"}) fs::remove(dir / f);
   }
+  for (const auto& [variant, counts] : s["fe_certificate"].items())
+    out.fe_uncertified +=
+        counts["not_certified"].get<std::size_t>() + counts["failed"].get<std::size_t>();
   out.summary = std::move(s);
   return out;
 }

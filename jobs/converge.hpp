@@ -32,6 +32,8 @@ struct ConvergeOutcome {
   bool interrupted = false;
   std::size_t poses = 0;       // in the grid
   std::size_t poses_done = 0;  // whole poses (every mesh) in convergence.csv
+  // FE solves (pose, mesh, variant) not certified or failed at a reachable pose.
+  std::size_t fe_uncertified = 0;
   double seconds = 0;
   nlohmann::json summary;
   std::vector<std::string> files;  // written
@@ -40,6 +42,5 @@ struct ConvergeOutcome {
 // Throws std::invalid_argument for bad options (elements not increasing, < 1, fewer than 2).
 ConvergeOutcome run_converge(const io::Config& config, const compare::Settings& settings,
                              const ConvergeOptions& options);
-
 
 }  // namespace stiffmap::jobs

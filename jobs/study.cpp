@@ -67,6 +67,8 @@ std::vector<std::string> metric_columns() {
     c.push_back(std::string("lumped_") + v + "_f1_median_hz");
     c.push_back(fe + "us_median");
     c.push_back(std::string("lumped_") + v + "_us_median");
+    c.push_back(fe + "not_certified_poses");
+    c.push_back(fe + "failed_poses");
   }
   return c;
 }
@@ -485,6 +487,14 @@ nlohmann::json study_metrics(const MapResult& map, const nlohmann::json& timing_
     };
     m[fe + "us_median"] = json_number(tm(fe + "us_median"));
     m["lumped_" + p + "_us_median"] = json_number(tm("lumped_" + p + "_us_median"));
+    std::size_t not_certified = 0, failed = 0;
+    for (const auto& pose : map.poses) {
+      const VariantResult& r = pose.at(ModelKind::Fe, v);
+      not_certified += r.computed && !r.certified;
+      failed += !r.computed && !r.error.empty();
+    }
+    m[fe + "not_certified_poses"] = not_certified;
+    m[fe + "failed_poses"] = failed;
   }
   return m;
 }
@@ -625,7 +635,28 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
         {"fe_*_min_local_over_f1_ratio",
          "min over poses of (lowest FE mode paired with no lumped mode) / (FE counterpart of f1), "
          "over the poses where such a mode is among the fe.modes computed (local_ratio_poses)"},
-        {"*_us_median", "microseconds per pose and variant, median over the poses (map's timing)"}};
+        {"*_us_median", "microseconds per pose and variant, median over the poses (map's timing)"},
+        {"fe_*_not_certified_poses, fe_*_failed_poses",
+         "poses of the point's map whose FE result is not certified, or failed (docs/mesh.md, "
+         "\"Certificate\"); its numbers and the errors against them are unverified"}};
+    std::size_t not_certified = 0, failed = 0, points = 0;
+    for (const auto& row : rows) {
+      std::size_t here = 0;
+      for (const char* v : {"passive", "no_passive"}) {
+        const std::string fe = std::string("fe_") + v + "_";
+        const auto count = [&](const std::string& col) {
+          return row.contains(col) && row[col].is_number() ? row[col].get<std::size_t>()
+                                                           : std::size_t{0};
+        };
+        not_certified += count(fe + "not_certified_poses");
+        failed += count(fe + "failed_poses");
+        here += count(fe + "not_certified_poses") + count(fe + "failed_poses");
+      }
+      points += here > 0;
+    }
+    summary["fe_certificate"] = {
+        {"points_with_uncertified", points}, {"not_certified", not_certified}, {"failed", failed}};
+    out.fe_uncertified_points = points;
     write_file_atomically((dir / "study.csv").string(), csv);
     write_file_atomically((dir / "summary.json").string(), summary.dump(2) + "\n");
     return summary;

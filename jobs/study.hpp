@@ -102,6 +102,8 @@ struct StudyOutcome {
   bool interrupted = false;
   std::size_t values = 0;
   std::size_t values_done = 0;  // rows of study.csv
+  // Design points whose map has an FE result not certified or failed.
+  std::size_t fe_uncertified_points = 0;
   double seconds = 0;
   nlohmann::json summary;
   std::vector<std::string> files;

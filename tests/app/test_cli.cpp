@@ -229,6 +229,51 @@ TEST(Cli, MapWithUncertifiedFeResultsExitsOneAndMarksThem) {
   EXPECT_EQ(ok.status, 0) << "the default mesh is certified: " << ok.err;
 }
 
+// converge and study exit 1 like map when an FE solve is not certified, files kept and marked:
+// at 256 elements a link the chain variant's mode residual is beyond its bound at (0, 550) mm.
+TEST(Cli, ConvergeWithAnUncertifiedMeshExitsOneAndMarksIt) {
+  const auto dir = scratch();
+  const auto r =
+      stiffmap("converge --region 0:0,550:550 --grid 1x1 --elements 8,256 --repeats 1 --out " +
+                   (dir / "c").string(),
+               dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("not certified"), std::string::npos) << r.err;
+  const std::string csv = cli::slurp(dir / "c" / "convergence.csv");
+  const auto header = csv.substr(0, csv.find('\n'));
+  EXPECT_NE(header.find("fe_passive_certified"), std::string::npos) << header;
+  EXPECT_NE(header.find("fe_no_passive_certified"), std::string::npos) << header;
+  const auto s = nlohmann::json::parse(cli::slurp(dir / "c" / "summary.json"));
+  EXPECT_EQ(s["fe_certificate"]["fe_passive"]["certified"], 1) << s["fe_certificate"];
+  EXPECT_EQ(s["fe_certificate"]["fe_passive"]["not_certified"], 1) << s["fe_certificate"];
+  EXPECT_EQ(s["meshes"][1]["fe_certificate"]["fe_passive"]["not_certified"], 1);
+  EXPECT_EQ(s["meshes"][0]["fe_certificate"]["fe_passive"]["not_certified"], 0);
+
+  const auto ok =
+      stiffmap("converge --region 0:0,550:550 --grid 1x1 --elements 4,8 --repeats 1 --out " +
+                   (dir / "ok").string(),
+               dir);
+  EXPECT_EQ(ok.status, 0) << ok.err;
+}
+
+TEST(Cli, StudyWithAnUncertifiedPointExitsOneAndCountsItPerPoint) {
+  const auto dir = scratch();
+  const auto r = stiffmap(
+      "study --param fe.elements_per_link --values 8,256 --region 0:0,550:550 --grid 1x1 --out " +
+          (dir / "s").string(),
+      dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("1 of 2 values"), std::string::npos) << r.err;
+  const auto s = nlohmann::json::parse(cli::slurp(dir / "s" / "summary.json"));
+  EXPECT_EQ(s["fe_certificate"]["points_with_uncertified"], 1) << s["fe_certificate"];
+  EXPECT_EQ(s["results"][0]["fe_passive_not_certified_poses"], 0);
+  EXPECT_EQ(s["results"][1]["fe_passive_not_certified_poses"], 1);
+  EXPECT_EQ(s["results"][1]["fe_passive_failed_poses"], 0);
+  const std::string csv = cli::slurp(dir / "s" / "study.csv");
+  EXPECT_NE(csv.substr(0, csv.find('\n')).find("fe_passive_not_certified_poses"),
+            std::string::npos);
+}
+
 TEST(Cli, PointBudgetJsonListsTheLadderInOrderWithTheLumpedKeys) {
   const auto dir = scratch();
   const auto r = stiffmap("point 0 550 --budget --json", dir);
