@@ -172,6 +172,11 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
       if (st.ok()) pair(m.lumped_data, cons, mv, m.fe_data.result(mv).platform_modes, m.pairing);
       copy_fe(m.fe_data.result(mv), m.pairing, out.r[1][v]);
       name_modes(out.r[1][v]);
+      if (st.ok()) {
+        const mesh::Mesh& fm = m.fe_data.mesh(mv);
+        out.r[1][v].mode_shapes = fm.mode_shapes();
+        out.r[1][v].mass_mode_shapes = fm.system().M() * fm.mode_shapes();
+      }
       if (st.ok() && m.has_half) {
         const auto t = Clock::now();
         if (!warm) m.fe_half_data.mesh(mv).clear_warm_start();

@@ -61,11 +61,16 @@ struct VariantResult {
   // platform); each column sums to 1 (mesh::Result::member_energy).
   Eigen::MatrixXd member_energy;
   // FE only: each mode's dominant part (compare/parts.hpp, -1 for none) and its energy share;
-  // along a map's grid line, 1 where the lowest mode is not the previous pose's lowest (matched
-  // by where its energy is), 0 where it is, NaN at a line's first pose.
+  // along a map's grid line, 1 where the lowest mode is not the continuation of the previous
+  // pose's lowest (followed by MAC, compare::track_lowest_mode), 0 where it is, NaN at a line's
+  // first pose.
   std::vector<int> mode_part;
   std::vector<double> mode_part_share;
   double lowest_changed = std::numeric_limits<double>::quiet_NaN();
+  // FE only: the M-normalised mode shapes at every node (full DOFs x modes, mesh::Mesh::
+  // mode_shapes) and the full mass matrix times them, to follow modes from one pose to the next;
+  // a map drops them once the next pose of the line has been compared (drop_mode_shapes).
+  Eigen::MatrixXd mode_shapes, mass_mode_shapes;
   // FE with Selection::fe_error: the estimated relative discretisation error of each mode's
   // frequency (NaN where the half mesh has no counterpart) and of |(dx, dy, L5 dtheta)|, and the
   // cost of the half-mesh solve.

@@ -53,6 +53,30 @@ std::array<double, kPartCount> part_shares(const VariantResult& fe, int j) {
   return s;
 }
 
+namespace {
+
+bool comparable_shapes(const VariantResult& a, const VariantResult& b) {
+  const auto ok = [](const VariantResult& r) {
+    return r.mode_shapes.rows() > 0 && r.mode_shapes.cols() >= 1 &&
+           r.mass_mode_shapes.rows() == r.mode_shapes.rows() &&
+           r.mass_mode_shapes.cols() == r.mode_shapes.cols();
+  };
+  return ok(a) && ok(b) && a.mode_shapes.rows() == b.mode_shapes.rows() &&
+         a.elements == b.elements && a.dofs == b.dofs;
+}
+
+}  // namespace
+
+double shape_mac(const VariantResult& a, int i, const VariantResult& b, int j) {
+  if (!comparable_shapes(a, b) || i < 0 || j < 0 || i >= a.mode_shapes.cols() ||
+      j >= b.mode_shapes.cols())
+    return std::numeric_limits<double>::quiet_NaN();
+  const auto pa = a.mode_shapes.col(i), ma = a.mass_mode_shapes.col(i);
+  const auto pb = b.mode_shapes.col(j), mb = b.mass_mode_shapes.col(j);
+  const double cross = 0.5 * (pa.dot(mb) + ma.dot(pb));
+  return cross * cross / (pa.dot(ma) * pb.dot(mb));
+}
+
 void track_lowest_mode(const PoseRecord& previous, PoseRecord& current) {
   for (int v = 0; v < 2; ++v) {
     const VariantResult& b = previous.r[1][v];
@@ -60,10 +84,28 @@ void track_lowest_mode(const PoseRecord& previous, PoseRecord& current) {
     a.lowest_changed = std::numeric_limits<double>::quiet_NaN();
     if (!a.computed || !b.computed || a.frequencies_hz.empty() || b.frequencies_hz.empty())
       continue;
+    if (comparable_shapes(a, b)) {
+      int best = -1;
+      double best_mac = kMinFollowMac;
+      for (int i = 0; i < static_cast<int>(a.mode_shapes.cols()); ++i) {
+        const double m = shape_mac(b, 0, a, i);
+        if (m >= best_mac) best_mac = m, best = i;
+      }
+      a.lowest_changed = best == 0 ? 0.0 : 1.0;
+      continue;
+    }
     const auto m =
         match_modes(a.member_energy, a.frequencies_hz, b.member_energy, b.frequencies_hz);
     a.lowest_changed = m.empty() || m[0] != 0 ? 1.0 : 0.0;
   }
+}
+
+void drop_mode_shapes(PoseRecord& record) {
+  for (auto& model : record.r)
+    for (auto& r : model) {
+      r.mode_shapes.resize(0, 0);
+      r.mass_mode_shapes.resize(0, 0);
+    }
 }
 
 int dominant_part(const std::array<double, kPartCount>& shares) {

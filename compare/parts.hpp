@@ -7,6 +7,7 @@
 namespace stiffmap::compare {
 
 inline constexpr int kPartCount = 9;
+inline constexpr int kPlatformPart = 8;  // "platform": its elements, or the rigid one's mass
 
 // "l1" … "l4", "l7", "l8", "coupler", "cursor", "platform": stable keys for JSON and CSV.
 const char* part_key(int part);
@@ -20,10 +21,23 @@ std::array<double, kPartCount> part_shares(const VariantResult& fe, int j);
 // The part holding the largest share of FE mode j's kinetic energy.
 int dominant_part(const std::array<double, kPartCount>& shares);
 
-// Follows the lowest FE mode from the previous pose of a grid line to this one: sets each FE
-// variant's lowest_changed to 0 when this pose's lowest mode is the previous pose's lowest
-// (matched by where their kinetic energy is, compare::match_modes), 1 when it is another mode or
-// none, NaN when either pose has no FE result.
+// The least MAC with which a mode of the previous pose is followed to this one.
+inline constexpr double kMinFollowMac = 0.5;
+
+// Mass-weighted MAC of mode i of `a` and mode j of `b` (their mode_shapes, on the same mesh
+// topology): (phi_a^T M phi_b)^2 / ((phi_a^T M phi_a)(phi_b^T M phi_b)), the cross term with the
+// mean of the two poses' mass matrices. NaN when the shapes are not comparable.
+double shape_mac(const VariantResult& a, int i, const VariantResult& b, int j);
+
+// Follows the lowest FE mode from the previous pose of a grid line to this one: its continuation
+// is this pose's mode of highest MAC with it (shape_mac; where the topologies differ, e.g. a beam
+// cursor's element count changed, the mode whose kinetic energy is distributed alike,
+// compare::match_modes). Sets each FE variant's lowest_changed to 0 when the continuation is this
+// pose's lowest mode, 1 when it is another mode or none reaches kMinFollowMac, NaN when either
+// pose has no FE result.
 void track_lowest_mode(const PoseRecord& previous, PoseRecord& current);
+
+// Frees the mode shapes of a record once no other pose is compared with it.
+void drop_mode_shapes(PoseRecord& record);
 
 }  // namespace stiffmap::compare

@@ -70,10 +70,14 @@ bool compute_line(compare::Evaluator& evaluator, const compare::Grid& grid, std:
     // Warm starts follow the grid line from its first pose, whatever the thread: the results do
     // not depend on the thread count or on where a run was interrupted.
     poses[ix] = evaluator.record(grid.x_mm[ix], grid.y_mm[iy], previous_reachable);
-    if (ix > 0) compare::track_lowest_mode(poses[ix - 1], poses[ix]);
+    if (ix > 0) {
+      compare::track_lowest_mode(poses[ix - 1], poses[ix]);
+      compare::drop_mode_shapes(poses[ix - 1]);
+    }
     previous_reachable = poses[ix].reason == mechanism::Reason::Reachable;
     if (after) after(ix);
   }
+  if (nx > 0) compare::drop_mode_shapes(poses[nx - 1]);
   return true;
 }
 

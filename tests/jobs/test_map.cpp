@@ -5,6 +5,7 @@
 #include <csignal>
 #include <filesystem>
 
+#include "compare/parts.hpp"
 #include "io/columns.hpp"
 #include "io/csv.hpp"
 #include "io/files.hpp"
@@ -69,8 +70,10 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
   mechanism::Data data;
   const MapTable table(o.selection, compare::fe_mode_columns(s), s.mech.link[5].length);
   std::size_t reachable = 0;
+  PoseRecord previous;  // the previous pose of the grid line, for lowest_changed
   for (std::size_t k = 0; k < o.grid.size(); ++k) {
     const double x = o.grid.x(k), y = o.grid.y(k);
+    const bool first_of_line = k % o.grid.x_mm.size() == 0;
     EXPECT_EQ(r.map.number(k, r.map.column("x_mm")), x);
     EXPECT_EQ(r.map.number(k, r.map.column("y_mm")), y);
     const auto reason = mechanism::workspace_check(mech, data, {x * 1e-3, y * 1e-3, 0});
@@ -82,13 +85,15 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
     ASSERT_GE(dy, 0);
     if (!ok) {
       EXPECT_TRUE(std::isnan(r.map.number(k, dy))) << "unreachable rows carry empty values";
+      previous = PoseRecord{};
       continue;
     }
-    const PoseRecord p = ev.record(x, y);
+    PoseRecord p = ev.record(x, y);
+    // Whether the lowest mode changed is a property of the grid line: followed from the
+    // previous pose as the map does.
+    if (!first_of_line) compare::track_lowest_mode(previous, p);
     const auto expected = parse_csv(table.header() + "\n" + table.row(p));
     for (std::size_t c = 0; c < expected.columns.size(); ++c) {
-      // Whether the lowest mode changed is a property of the grid line, not of one pose.
-      if (expected.columns[c].find("lowest_changed") != std::string::npos) continue;
       const double a = r.map.number(k, static_cast<int>(c)),
                    b = expected.number(0, static_cast<int>(c));
       if (std::isnan(b)) {
@@ -103,6 +108,7 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
       }
     }
     EXPECT_NEAR(r.map.number(k, dy), p.at(ModelKind::Lumped, Variant::Passive).deflection(1), 0);
+    previous = std::move(p);
   }
   EXPECT_GT(reachable, 0u);
   EXPECT_LT(reachable, o.grid.size());
@@ -521,4 +527,59 @@ TEST(Map, CheckpointsNameWhatTheFilesHold) {
     last = lines;
   }
   EXPECT_GE(grew, o.grid.y_mm.size() - 1) << "a checkpoint after each grid line";
+}
+
+// Along a grid line the lowest FE mode is followed by the MAC of its shape with the previous
+// pose's (compare::track_lowest_mode). With links.l2.I_mm4 = 350 the two global modes cross at
+// y = 470 mm near x = -25 mm (40.474 and 40.516 Hz at x = -30): the lowest mode of x = -30 is the
+// second at x = -20 (lumped f1 pairs with FE mode 1 before and mode 2 after). Both put most of
+// their energy in the platform, so where the energy is could not tell them apart.
+TEST(Map, TheLowestModeIsFollowedByMacAndMarkedWhereTwoModesCross) {
+  Config config = Config::defaults();
+  config.set("links.l2.I_mm4", "350");
+  Selection sel;
+  sel.no_passive = false;
+  const MapResult m = compute_map(settings(config), sel, make_grid("-60:20,470:470", 10, ""), 1);
+  ASSERT_TRUE(m.complete());
+  ASSERT_EQ(m.poses.size(), 9u);
+  for (std::size_t k = 0; k < m.poses.size(); ++k) {
+    const auto& fe = m.poses[k].at(ModelKind::Fe, Variant::Passive);
+    ASSERT_TRUE(fe.computed);
+    EXPECT_TRUE(fe.mode_shapes.size() == 0) << "a map keeps no mode shapes";
+    if (k == 0) {
+      EXPECT_TRUE(std::isnan(fe.lowest_changed));
+      continue;
+    }
+    EXPECT_EQ(fe.lowest_changed, m.poses[k].x_mm == -20 ? 1.0 : 0.0) << m.poses[k].x_mm;
+    EXPECT_EQ(fe.mode_part[0], compare::kPlatformPart) << m.poses[k].x_mm;
+  }
+  EXPECT_EQ(m.poses[3].at(ModelKind::Fe, Variant::Passive).mode_part[1], compare::kPlatformPart);
+}
+
+// With links.l2.I_mm4 = 150 the lowest mode's dominant part changes from the platform to link 2
+// along y = 500 mm between x = -150 and -140 mm, but that is a veering, not a crossing: the two
+// lowest frequencies stay 2.5 Hz or more apart and the lowest mode's shape changes a little from
+// pose to pose, so it is followed as the same mode (lowest_changed 0) while lowest_part changes.
+TEST(Map, AVeeringChangesTheLowestPartButNotTheLowestMode) {
+  Config config = Config::defaults();
+  config.set("links.l2.I_mm4", "150");
+  Selection sel;
+  sel.no_passive = false;
+  const MapResult m = compute_map(settings(config), sel, make_grid("-250:0,500:500", 10, ""), 1);
+  ASSERT_TRUE(m.complete());
+  int platform = 0, link2 = 0;
+  for (std::size_t k = 0; k < m.poses.size(); ++k) {
+    const auto& fe = m.poses[k].at(ModelKind::Fe, Variant::Passive);
+    ASSERT_TRUE(fe.computed);
+    EXPECT_GT(fe.frequencies_hz[1] - fe.frequencies_hz[0], 2.5) << m.poses[k].x_mm;
+    if (k > 0) {
+      EXPECT_EQ(fe.lowest_changed, 0.0) << m.poses[k].x_mm;
+    }
+    const int part = fe.mode_part[0];
+    platform += part == compare::kPlatformPart;
+    link2 += part == 1;
+    EXPECT_EQ(part, m.poses[k].x_mm <= -150 ? compare::kPlatformPart : 1) << m.poses[k].x_mm;
+  }
+  EXPECT_GT(platform, 5);
+  EXPECT_GT(link2, 5);
 }
