@@ -241,7 +241,7 @@ void frequency_figure(const MapData& d, const FigureOptions& o, ModelKind model,
 void error_figure(const MapData& d, const FigureOptions& o, const std::vector<int>& cols,
                   const std::vector<std::string>& titles, const std::string& quantity,
                   const std::string& title, const fs::path& path, std::vector<std::string>& written,
-                  const std::string& missing = "unreachable") {
+                  const std::string& missing = "unreachable", bool small_is_round_off = true) {
   std::vector<FieldGrid> fields;
   std::vector<std::string> shown;
   for (std::size_t i = 0; i < cols.size(); ++i)
@@ -253,10 +253,11 @@ void error_figure(const MapData& d, const FigureOptions& o, const std::vector<in
   std::vector<FieldGrid*> ptrs;
   for (auto& f : fields) ptrs.push_back(&f);
   const auto [factor, unit] = error_unit(ptrs);
-  // Below 1e-4 the difference is round-off (the static identity of MODEL.md): say so.
+  // Below 1e-4 a difference between the models is round-off (the static identity of MODEL.md):
+  // say so. The FE's discretisation error is small because the mesh is fine, not round-off.
+  const bool round_off = small_is_round_off && unit != "%";
   auto fig = figure(
-      o,
-      (unit == "%" ? title : title + " (round-off level)") + d.certificate_text + sampling_note(d),
+      o, (round_off ? title + " (round-off level)" : title) + d.certificate_text + sampling_note(d),
       2);
   fig.height = fields.size() <= 2   ? o.height * 5 / 8
                : fields.size() <= 4 ? o.height * 3 / 4
@@ -495,9 +496,9 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
                      {"(a) FE mode 1, with passive chain", "(b) FE mode 1, without passive chain",
                       "(c) FE mode 2, with passive chain", "(d) FE mode 2, without passive chain"},
                      "(f_n − f_exact) / f_n",
-                     "Estimated discretisation error of the FE frequencies (Richardson, n and n/2 "
-                     "elements a link)",
-                     p / "error_fe.png", written);
+                     "Estimated discretisation error of the FE frequencies (Richardson from n, n/2 "
+                     "and n/4 elements a link)",
+                     p / "error_fe.png", written, "unreachable", false);
       },
       [&] {
         if (o.modes && has(d, field::result(ModelKind::Fe, P, 2)))
