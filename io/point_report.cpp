@@ -227,20 +227,26 @@ std::string point_text(const Settings& settings, const PoseRecord& p) {
           1);
     }
     if (b.computed) {
-      s += "  FE modes (share of modal mass in platform motion; the part holding most kinetic "
-           "energy):\n";
+      s += "  FE modes (global: paired with a lumped mode; local: the part holding most kinetic "
+           "energy; share at B: modal mass in platform motion):\n";
       for (std::size_t j = 0; j < b.frequencies_hz.size(); ++j) {
         const auto shares = part_shares(b, static_cast<int>(j));
         const int part = dominant_part(shares);
         int lumped = -1;
         for (std::size_t i = 0; i < b.matched_to_lumped.size(); ++i)
           if (b.matched_to_lumped[i] == static_cast<int>(j)) lumped = static_cast<int>(i);
+        char kind[80];
+        if (lumped >= 0)
+          std::snprintf(kind, sizeof kind, "global (most energy in %s, %.2f)", part_name(part),
+                        shares[part]);
+        else
+          std::snprintf(kind, sizeof kind, "%s %s (local; share %.2f)", part_name(part),
+                        part == kPlatformPart ? "motion" : "bending", shares[part]);
         char paired[48] = "no lumped counterpart";
         if (lumped >= 0) std::snprintf(paired, sizeof paired, "paired with lumped f%d", lumped + 1);
-        append(s, "    FE mode %d: %8.2f Hz, share at B %.2f, most energy in %s (%.2f), %s\n",
-               static_cast<int>(j + 1), b.frequencies_hz[j],
-               j < b.platform_share.size() ? b.platform_share[j] : 0.0, part_name(part),
-               shares[part], paired);
+        append(s, "    FE mode %d: %8.2f Hz, %s, share at B %.2f, %s\n", static_cast<int>(j + 1),
+               b.frequencies_hz[j], kind, j < b.platform_share.size() ? b.platform_share[j] : 0.0,
+               paired);
       }
       if (b.modes_below > static_cast<int>(b.frequencies_hz.size()))
         append(s,

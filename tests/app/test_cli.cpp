@@ -274,6 +274,21 @@ TEST(Cli, StudyWithAnUncertifiedPointExitsOneAndCountsItPerPoint) {
             std::string::npos);
 }
 
+// Each FE mode is named local (no lumped counterpart: the bending part) or global (docs/mesh.md).
+TEST(Cli, PointNamesEachFeModeLocalOrGlobal) {
+  const auto dir = scratch();
+  const auto r = stiffmap("point 100 550", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("FE mode 1:    34.57 Hz, global (most energy in platform, 0.52)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("Hz, global (most energy in platform, "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Hz, link 4 bending (local; share 0.91), share at B 0.06, no lumped "
+                       "counterpart"),
+            std::string::npos)
+      << r.out;
+}
+
 TEST(Cli, PointBudgetJsonListsTheLadderInOrderWithTheLumpedKeys) {
   const auto dir = scratch();
   const auto r = stiffmap("point 0 550 --budget --json", dir);
