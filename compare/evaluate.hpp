@@ -72,8 +72,9 @@ struct VariantResult {
   // a map drops them once the next pose of the line has been compared (drop_mode_shapes).
   Eigen::MatrixXd mode_shapes, mass_mode_shapes;
   // FE with Selection::fe_error: the estimated relative discretisation error of each mode's
-  // frequency (NaN where the half mesh has no counterpart) and of |(dx, dy, L5 dtheta)|, and the
-  // cost of the half-mesh solve.
+  // frequency (NaN where the half mesh has no counterpart or its solve is not certified) and of
+  // |(dx, dy, L5 dtheta)| (compare/fe_error.hpp), and the cost of the half- and quarter-mesh
+  // solves.
   std::vector<double> frequency_disc_rel;
   double deflection_disc_rel = std::numeric_limits<double>::quiet_NaN();
   double disc_seconds = 0;
