@@ -32,6 +32,17 @@ std::vector<std::string> write_convergence_figures(const std::string& dir,
     return t.contains(col) && t[col].is_number() ? t[col].get<double>() : kNaN;
   };
   const int ref = s.at("reference_elements_per_link");
+  // FE numbers the solver cannot vouch for are drawn, and the titles say how many.
+  std::size_t uncertified = 0;
+  const nlohmann::json certificate = s.value("fe_certificate", nlohmann::json::object());
+  for (const auto& [variant, counts] : certificate.items())
+    uncertified +=
+        counts.value("not_certified", std::size_t{0}) + counts.value("failed", std::size_t{0});
+  const std::string certificate_note =
+      uncertified == 0
+          ? ""
+          : " — " + std::to_string(uncertified) +
+                (uncertified == 1 ? " FE solve not certified" : " FE solves not certified");
   const output::Rgb colors[4] = {{0, 114, 178}, {213, 94, 0}, {0, 158, 115}, {204, 121, 167}};
   const output::Marker markers[2] = {output::Marker::circle, output::Marker::square};
   std::vector<std::string> files;
@@ -85,7 +96,7 @@ std::vector<std::string> write_convergence_figures(const std::string& dir,
     f.height = 850;
     f.columns = 3;
     f.title = "Mesh convergence over " + std::to_string(s.value("poses", 0)) +
-              " poses (frequencies: the FE modes paired with lumped f1, f2)";
+              " poses (frequencies: the FE modes paired with lumped f1, f2)" + certificate_note;
     f.panels = {fe, lu, co};
     const auto p = fs::path(dir) / "convergence.png";
     output::save_figure(f, p);
@@ -119,7 +130,7 @@ std::vector<std::string> write_convergence_figures(const std::string& dir,
     output::Figure f;
     f.width = 1600;
     f.height = 1100;
-    f.title = "Accuracy of f1 against cost";
+    f.title = "Accuracy of f1 against cost" + certificate_note;
     f.font_scale = 0.85;
     f.panels = {panel};
     const auto p = fs::path(dir) / "cost_accuracy.png";
