@@ -10,10 +10,10 @@ using compare::VariantResult;
 
 // A field added to the record must be added here too: these sizes say when one was (g++ 12,
 // libstdc++, x86-64; tests/io/test_record_bytes.cpp compares every field after a round trip).
-static_assert(sizeof(VariantResult) == 504, "VariantResult changed: update record_bytes.cpp");
-static_assert(sizeof(PoseRecord) == 2288, "PoseRecord changed: update record_bytes.cpp");
+static_assert(sizeof(VariantResult) == 552, "VariantResult changed: update record_bytes.cpp");
+static_assert(sizeof(PoseRecord) == 2480, "PoseRecord changed: update record_bytes.cpp");
 
-constexpr std::uint64_t kLayout = 0x73746d7031ULL;  // "stmp1"
+constexpr std::uint64_t kLayout = 0x73746d7032ULL;  // "stmp2"
 
 template <class T>
 void pod(ByteWriter& w, const T& v) {
@@ -76,6 +76,8 @@ void variant(IO& io, V& v) {
   vec(io, v.mode_part);
   vec(io, v.mode_part_share);
   pod(io, v.lowest_changed);
+  mat(io, v.mode_shapes);  // empty once a map's line is computed (drop_mode_shapes)
+  mat(io, v.mass_mode_shapes);
   vec(io, v.frequency_disc_rel);
   pod(io, v.deflection_disc_rel);
   pod(io, v.disc_seconds);

@@ -35,6 +35,8 @@ struct ConvergeOutcome {
   bool interrupted = false;
   std::size_t poses = 0;       // in the grid
   std::size_t poses_done = 0;  // whole poses (every mesh) in convergence.csv
+  // FE solves (pose, mesh, variant) not certified or failed at a reachable pose.
+  std::size_t fe_uncertified = 0;
   double seconds = 0;
   nlohmann::json summary;
   std::vector<std::string> files;  // written

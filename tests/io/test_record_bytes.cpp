@@ -23,6 +23,8 @@ void expect_same(const VariantResult& a, const VariantResult& b) {
   EXPECT_EQ(a.mac, b.mac);
   EXPECT_EQ(a.platform_share, b.platform_share);
   EXPECT_EQ(a.member_energy, b.member_energy);
+  EXPECT_EQ(a.mode_shapes, b.mode_shapes);
+  EXPECT_EQ(a.mass_mode_shapes, b.mass_mode_shapes);
   EXPECT_EQ(a.mode_part, b.mode_part);
   EXPECT_EQ(a.mode_part_share, b.mode_part_share);
   EXPECT_EQ(std::isnan(a.lowest_changed), std::isnan(b.lowest_changed));
