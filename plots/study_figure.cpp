@@ -153,6 +153,21 @@ bool log_axis(const std::vector<double>& v) {
   return *lo > 0 && *hi >= 10 * *lo;
 }
 
+// study.png of two keys: the six metrics' panels in two rows.
+std::string six_panel_study(const std::string& dir, std::string title,
+                            std::vector<output::Panel> panels) {
+  output::Figure f;
+  f.width = 2400;
+  f.height = 1400;
+  f.columns = 3;
+  f.font_scale = 0.85;
+  f.title = std::move(title);
+  f.panels = std::move(panels);
+  const auto path = fs::path(dir) / "study.png";
+  output::save_figure(f, path);
+  return path.string();
+}
+
 bool all_finite_values(const StudyDesignAxes& o) {
   for (const auto& v : o.values)
     if (v.size() < 2 || !std::isfinite(v[0]) || !std::isfinite(v[1])) return false;
@@ -198,17 +213,10 @@ std::string two_key_lines(const std::string& dir, const StudyDesignAxes& o,
     }
     panels.push_back(p);
   }
-  output::Figure f;
-  f.width = 2400;
-  f.height = 1400;
-  f.columns = 3;
-  f.font_scale = 0.85;
-  f.title = "Study of " + o.keys[0] + " x " + o.keys[1] + " over " + std::to_string(o.poses) +
-            " poses (passive chain)";
-  f.panels = panels;
-  const auto path = fs::path(dir) / "study.png";
-  output::save_figure(f, path);
-  return path.string();
+  return six_panel_study(dir,
+                         "Study of " + o.keys[0] + " x " + o.keys[1] + " over " +
+                             std::to_string(o.poses) + " poses (passive chain)",
+                         std::move(panels));
 }
 
 // Two sampled keys (Latin hypercube, Sobol): each metric over the plane of the two keys, every
@@ -271,18 +279,12 @@ std::string two_key_maps(const std::string& dir, const StudyDesignAxes& o,
     p.equal_aspect = false;
     panels.push_back(p);
   }
-  output::Figure f;
-  f.width = 2400;
-  f.height = 1400;
-  f.columns = 3;
-  f.font_scale = 0.85;
-  f.title = "Study of " + o.keys[0] + " x " + o.keys[1] + ", " + std::to_string(rows.size()) +
-            " design points of " + std::to_string(o.poses) +
-            " poses (passive chain; each colour is the nearest design point's)";
-  f.panels = panels;
-  const auto path = fs::path(dir) / "study.png";
-  output::save_figure(f, path);
-  return path.string();
+  return six_panel_study(dir,
+                         "Study of " + o.keys[0] + " x " + o.keys[1] + ", " +
+                             std::to_string(rows.size()) + " design points of " +
+                             std::to_string(o.poses) +
+                             " poses (passive chain; each colour is the nearest design point's)",
+                         std::move(panels));
 }
 
 std::string pairs(const std::string& dir, const StudyDesignAxes& o, const nlohmann::json& rows) {
