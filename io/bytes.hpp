@@ -17,7 +17,10 @@ class ByteWriter {
     u64(s.size());
     bytes_ += s;
   }
-  void raw(const void* p, std::size_t n) { bytes_.append(static_cast<const char*>(p), n); }
+  // An empty vector's data() may be null, which memcpy and append must not see.
+  void raw(const void* p, std::size_t n) {
+    if (n > 0) bytes_.append(static_cast<const char*>(p), n);
+  }
   std::string& bytes() { return bytes_; }
 
  private:
@@ -46,6 +49,7 @@ class ByteReader {
   }
   void raw(void* p, std::size_t n) {
     need(n);
+    if (n == 0) return;
     std::memcpy(p, bytes_.data() + at_, n);
     at_ += n;
   }

@@ -155,9 +155,11 @@ TEST(Durability, FiguresAreSyncedBeforeAndAfterTheirRename) {
   ASSERT_EQ(WEXITSTATUS(wait_status(spawn({"map", "--grid", "4x3", "--region", "-100:100,500:600",
                                            "--model", "lumped", "--out", map.string()}))),
             0);
-  const std::string cmd = "strace -f -qq -e trace=fsync,rename,renameat,renameat2 -o " +
-                          log.string() + " " + STIFFMAP_BINARY + " render " + map.string() +
-                          " >/dev/null 2>&1";
+  // LeakSanitizer cannot run under ptrace (the sanitizer build): leaks are checked elsewhere.
+  const std::string cmd =
+      "ASAN_OPTIONS=detect_leaks=0 strace -f -qq -e "
+      "trace=fsync,rename,renameat,renameat2 -o " +
+      log.string() + " " + STIFFMAP_BINARY + " render " + map.string() + " >/dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   std::istringstream trace(slurp(log));
   // Between two renames of figures: the folder's fsync after the first, the file's before the
