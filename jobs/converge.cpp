@@ -409,11 +409,7 @@ ConvergeOutcome run_converge(const Config& config, const Settings& settings,
   nlohmann::json s = summarize_convergence(written);
   s["complete"] = out.complete;
   s["poses"] = out.poses_done;
-  s["grid"] = {{"spec", o.grid_spec},
-               {"nx", o.grid.x_mm.size()},
-               {"ny", o.grid.y_mm.size()},
-               {"x_mm", o.grid.x_mm},
-               {"y_mm", o.grid.y_mm}};
+  s["grid"] = io::grid_json(o.grid, o.grid_spec);
   s["elements_per_link"] = o.elements;
   s["configuration_toml"] = config.to_toml();
   s["environment"] = environment(threads);

@@ -87,6 +87,16 @@ io::MapManifest resume_manifest(const fs::path& dir, const std::string& config_t
   return m;
 }
 
+// A computed line's map.csv and timings.csv rows.
+void format_rows(Line& l, const io::MapTable& table, const io::TimingTable& ttable) {
+  for (std::size_t ix = 0; ix < l.poses.size(); ++ix) {
+    l.csv += table.row(l.poses[ix]);
+    l.csv += '\n';
+    l.timing_csv += ttable.row(l.poses[ix].x_mm, l.poses[ix].y_mm, l.timing[ix]);
+    l.timing_csv += '\n';
+  }
+}
+
 // A line as another rank sends it: its map.csv and timings.csv rows, to be appended as they are,
 // and its records, whole and exact, for rank 0's statistics and figures. (The centre pose's FE
 // shape stays there: modes.png solves that pose again, as `render` does.)
@@ -139,13 +149,8 @@ MapOutcome run_map_elsewhere(const compare::Settings& settings, const MapOptions
                   w.evaluator, o.grid, iy, l.poses, [&] { return step.proceed(); },
                   [&](std::size_t) { step.stepped(); }))
             return false;
-          for (std::size_t ix = 0; ix < nx; ++ix) {
-            l.csv += table.row(l.poses[ix]);
-            l.csv += '\n';
-            l.timing_csv +=
-                ttable.row(l.poses[ix].x_mm, l.poses[ix].y_mm, compare::timing_of(l.poses[ix]));
-            l.timing_csv += '\n';
-          }
+          for (const auto& p : l.poses) l.timing.push_back(compare::timing_of(p));
+          format_rows(l, table, ttable);
           o.ranks->send(iy, encode_line(l));
           return true;
         });
@@ -429,12 +434,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
           lines.abandon(iy);
           return false;
         }
-        for (std::size_t ix = 0; ix < nx; ++ix) {
-          l.csv += table.row(l.poses[ix]);
-          l.csv += '\n';
-          l.timing_csv += ttable.row(l.poses[ix].x_mm, l.poses[ix].y_mm, l.timing[ix]);
-          l.timing_csv += '\n';
-        }
+        format_rows(l, table, ttable);
         return lines.put(iy, std::move(l), step);
       });
   // Lines finished past one an interrupt cut are not written: the files hold whole lines from

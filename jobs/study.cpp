@@ -557,11 +557,7 @@ void check_resume(const fs::path& dir, const Config& config, const StudyDesign& 
                                                 s.value("values", nlohmann::json()) == values &&
                                                 s.value("mode", "") == d.kind
                                           : s.value("design", nlohmann::json()) == design_json(d);
-  const nlohmann::json grid = {{"spec", o.grid_spec},
-                               {"nx", o.grid.x_mm.size()},
-                               {"ny", o.grid.y_mm.size()},
-                               {"x_mm", o.grid.x_mm},
-                               {"y_mm", o.grid.y_mm}};
+  const nlohmann::json grid = io::grid_json(o.grid, o.grid_spec);
   if (!same_design || s.value("grid", nlohmann::json()) != grid ||
       s.value("configuration_toml", "") != config.to_toml())
     throw std::invalid_argument("--resume: " + o.out_dir +
@@ -694,11 +690,7 @@ StudyOutcome run_study(const Config& config, const StudyOptions& o) {
       summary["base_values"] = base;
       summary["points_done"] = out.values_done;
     }
-    summary["grid"] = {{"spec", o.grid_spec},
-                       {"nx", o.grid.x_mm.size()},
-                       {"ny", o.grid.y_mm.size()},
-                       {"x_mm", o.grid.x_mm},
-                       {"y_mm", o.grid.y_mm}};
+    summary["grid"] = io::grid_json(o.grid, o.grid_spec);
     summary["results"] = rows;
     summary["configuration_toml"] = config.to_toml();
     summary["environment"] = environment(threads);
