@@ -69,6 +69,7 @@ int run_map(const io::Config& config, const compare::Settings& settings, const M
     o.grid = compare::make_grid(args.region, args.step_mm, args.grid);
     o.selection = parse_selection(args.models, args.variants);
     o.selection.fe_error = o.selection.fe && !args.no_fe_error;
+    o.selection.fe_batch = !args.no_fe_batch;
     (void)jobs::threads_for(args.threads);
     check_checkpoint(args.checkpoint_s);
   } catch (const std::invalid_argument& e) {

@@ -55,6 +55,7 @@ struct MapArgs {
   bool resume = false;
   bool no_figures = false;
   bool no_fe_error = false;
+  bool no_fe_batch = false;
   double checkpoint_s = 2;
   jobs::Ranks* ranks = nullptr;  // an MPI run's ranks; null: one process
 };

@@ -167,6 +167,9 @@ int run(int argc, char** argv, jobs::Ranks* ranks) {
   map_cmd->add_flag("--no-fe-error", map.no_fe_error,
                     "skip the FE's discretisation-error estimate (FE solves on the half mesh, "
                     "n/2 elements a link, and the quarter mesh for the observed order)");
+  map_cmd->add_flag("--no-fe-batch", map.no_fe_batch,
+                    "solve the FE pose by pose, each warm-started from the previous pose of its "
+                    "grid line, instead of in batches of 8 poses (one SIMD lane a pose)");
   map_cmd->add_flag("--no-figures", map.no_figures,
                     "write map.csv, timings.csv and summary.json only (timing runs)");
   app::BudgetArgs budget;

@@ -3,10 +3,12 @@
 // and remeshed with reuse (the map's case: the next pose on a 5 mm row, same topology).
 #include <benchmark/benchmark.h>
 
+#include <bit>
 #include <vector>
 
 #include "compare/evaluate.hpp"
 #include "mechanism/kinematics.hpp"
+#include "mesh/batch.hpp"
 #include "mesh/model.hpp"
 
 namespace {
@@ -78,6 +80,80 @@ BENCHMARK(BM_Variant)
     ->ArgNames({"variant", "reuse", "certify", "refine"})
     ->Unit(benchmark::kMicrosecond);
 
+// The same poses in batches of fem::kLanes consecutive ones (mesh::evaluate_batch, cold by
+// construction), per pose: against BM_Variant/reuse:0 (cold) and reuse:1 (the one-pose map's
+// warm start). Arg 1: elements a link; arg 2: the modes below 1.3 x 200 Hz by Sturm count (the
+// map's fe.modes = "auto" gives 7 with the chain) instead of 6.
+void BM_VariantBatch(benchmark::State& state) {
+  const auto variant = state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive;
+  mesh::Options options;
+  options.elements_per_link = static_cast<int>(state.range(1));
+  const double below = state.range(2) ? 260.0 : 0.0;
+  const mesh::Model model(mechanism::table1(), options);
+  const auto poses = row_poses(model.mech);
+  std::vector<mechanism::Data> prepared(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    mechanism::workspace_check(model.mech, prepared[i], poses[i]);
+  constexpr int W = fem::kLanes;
+  const std::vector<double> bounds(W, below);
+  mesh::BatchData data;
+  mesh::Seconds sum;
+  std::size_t i = 0;
+  long solved = 0, one_pose = 0;
+  for (auto _ : state) {
+    const mechanism::Data* p[W];
+    for (int l = 0; l < W; ++l) p[l] = &prepared[(i + l) % poses.size()];
+    mesh::evaluate_batch(model, data, p, W, variant, bounds.data());
+    for (int l = 0; l < W; ++l) add(sum, data.lanes[l].result(variant).seconds);
+    solved += W;
+    one_pose += std::popcount(data.one_pose);
+    i = (i + W) % poses.size();
+  }
+  const double n = static_cast<double>(state.iterations()) * W;
+  state.counters["us_per_pose"] =
+      benchmark::Counter(n, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["mesh_us"] = 1e6 * sum.mesh / n;
+  state.counters["assemble_us"] = 1e6 * sum.assemble / n;
+  state.counters["factor_us"] = 1e6 * sum.factor / n;
+  state.counters["static_us"] = 1e6 * sum.statics / n;
+  state.counters["eigen_us"] = 1e6 * sum.eigen / n;
+  state.counters["one_pose_share"] = static_cast<double>(one_pose) / static_cast<double>(solved);
+  state.counters["dofs"] = data.lanes[0].result(variant).dofs;
+  state.SetLabel(variant == mesh::Variant::Passive ? "passive" : "no_passive");
+}
+BENCHMARK(BM_VariantBatch)
+    ->ArgsProduct({{0, 1}, {8, 16}, {0, 1}})
+    ->ArgNames({"variant", "elements", "auto"})
+    ->Unit(benchmark::kMicrosecond);
+
+// BM_Variant's one-pose path on the same terms as BM_VariantBatch (elements, auto modes), warm as
+// the --no-fe-batch map.
+void BM_VariantOne(benchmark::State& state) {
+  const auto variant = state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive;
+  mesh::Options options;
+  options.elements_per_link = static_cast<int>(state.range(1));
+  const double below = state.range(2) ? 260.0 : 0.0;
+  const mesh::Model model(mechanism::table1(), options);
+  const auto poses = row_poses(model.mech);
+  std::vector<mechanism::Data> prepared(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    mechanism::workspace_check(model.mech, prepared[i], poses[i]);
+  mesh::Data data;
+  mesh::Seconds sum;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    (void)mesh::evaluate(model, data, prepared[i], variant, below);
+    add(sum, data.result(variant).seconds);
+    i = (i + 1) % poses.size();
+  }
+  report(state, sum, data.result(variant));
+  state.SetLabel(variant == mesh::Variant::Passive ? "passive" : "no_passive");
+}
+BENCHMARK(BM_VariantOne)
+    ->ArgsProduct({{0, 1}, {8, 16}, {0, 1}})
+    ->ArgNames({"variant", "elements", "auto"})
+    ->Unit(benchmark::kMicrosecond);
+
 // The whole pose as the map calls it (compare::Evaluator, warm): the inverse kinematics once, the
 // lumped model (both variants, and the consistent reading for the pairing), both FE variants and
 // their pairing with the lumped modes.
@@ -93,6 +169,29 @@ void BM_Pose(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Pose)->Unit(benchmark::kMicrosecond);
+
+// The same in the map's batches (Evaluator::record_batch), per pose.
+void BM_PoseBatch(benchmark::State& state) {
+  compare::Settings settings;
+  settings.mech = mechanism::table1();
+  compare::Evaluator ev(settings, {});
+  const auto poses = row_poses(mechanism::Model(settings.mech));
+  constexpr int B = compare::Evaluator::kBatch;
+  std::vector<double> x;
+  for (const auto& p : poses) x.push_back(p.x * 1e3);
+  const std::size_t blocks = x.size() / B;
+  std::vector<compare::PoseRecord> out(B);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    ev.record_batch(&x[i * B], 550.0, B, out.data());
+    benchmark::DoNotOptimize(out.data());
+    i = (i + 1) % blocks;
+  }
+  state.counters["us_per_pose"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * B,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_PoseBatch)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -1,5 +1,7 @@
 #include "compare/evaluate.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -10,6 +12,7 @@
 #include "lumped/model.hpp"
 #include "mechanism/kinematics.hpp"
 #include "mechanism/variant.hpp"
+#include "mesh/batch.hpp"
 #include "mesh/model.hpp"
 
 namespace stiffmap::compare {
@@ -77,20 +80,33 @@ struct Evaluator::Impl {
   Selection selection;
   lumped::Model lumped;      // the caller's reading (settings.lumped): results, MAC weighting
   lumped::Model consistent;  // the consistent reading: the FE modes' platform share
-  mechanism::Data mech;      // the pose's inverse kinematics, solved once
-  lumped::Data lumped_data;
-  lumped::Data consistent_data;
+  // Per pose of a batch (record() uses the first): the inverse kinematics, solved once, and
+  // the lumped results in both readings.
+  std::array<mechanism::Data, kBatch> mech;
+  std::array<lumped::Data, kBatch> lumped_data;
+  std::array<lumped::Data, kBatch> consistent_data;
   mesh::Model fe;
-  mesh::Data fe_data;
+  mesh::BatchData fe_data;
   Pairing pairing;
   mesh::Options half_options;
   bool has_half;
   mesh::Model fe_half;  // n/2 elements a link, for the discretisation error
-  mesh::Data fe_half_data;
+  mesh::BatchData fe_half_data;
   mesh::Options quarter_options;
   bool has_quarter;
   mesh::Model fe_quarter;  // n/4 elements a link, for the observed order of that error
-  mesh::Data fe_quarter_data;
+  mesh::BatchData fe_quarter_data;
+
+  bool same_reading() const {
+    return settings.lumped.passive_inertia == lumped::PassiveInertia::Consistent;
+  }
+  // The inverse kinematics and the lumped models of a pose into slot i; false if unreachable.
+  bool begin(double x_mm, double y_mm, int i, PoseRecord& out);
+  double below_hz(int i, Variant v) const;
+  // The FE result of variant v of slot i's pose, solved into `fe`, paired and copied to `out`.
+  void take_fe(int i, const mesh::Data& fe, Variant v, PoseRecord& out);
+  void take_error(const mesh::Data& fe, const mesh::Data& half, const mesh::Data* quarter,
+                  Variant v, double seconds, PoseRecord& out) const;
 };
 
 namespace {
@@ -118,96 +134,181 @@ void name_modes(VariantResult& r) {
 
 }  // namespace
 
+bool Evaluator::Impl::begin(double x_mm, double y_mm, int i, PoseRecord& out) {
+  out = PoseRecord{};
+  out.x_mm = x_mm;
+  out.y_mm = y_mm;
+  const mechanism::Pose pose{x_mm * 1e-3, y_mm * 1e-3, 0.0};
+  const auto t0 = Clock::now();
+  out.reason = mechanism::workspace_check(lumped.mech, mech[i], pose);
+  out.ik_seconds = seconds_since(t0);
+  if (out.reason != mechanism::Reason::Reachable) return false;
+  const mechanism::Data& md = mech[i];
+  out.joints = {md.q1, md.q2, md.phi, md.cursor_length, md.joints};
+  // Every model works on md: the inverse kinematics is not solved again. The pairing needs the
+  // lumped modes in the caller's reading (MAC weighting) and in the consistent one (platform
+  // share), even when only the FE columns are asked for.
+  for (int v = 0; v < 2; ++v) {
+    const Variant mv = static_cast<Variant>(v);
+    if (!selection.has(mv) || !(selection.lumped || selection.fe)) continue;
+    const auto t = Clock::now();
+    lumped::evaluate(lumped, lumped_data[i], md, mv);
+    if (selection.lumped) {
+      auto& r = out.r[0][v];
+      r.seconds = seconds_since(t);
+      if (v == 0) {
+        copy_lumped(lumped_data[i].passive, r);
+        r.k7 = lumped_data[i].k7;
+      } else {
+        copy_lumped(lumped_data[i].no_passive, r);
+      }
+    }
+    if (selection.fe && !same_reading()) lumped::evaluate(consistent, consistent_data[i], md, mv);
+  }
+  return true;
+}
+
+double Evaluator::Impl::below_hz(int i, Variant v) const {
+  return modes_below_hz(settings, lumped_data[i], v);
+}
+
+void Evaluator::Impl::take_fe(int i, const mesh::Data& fe, Variant v, PoseRecord& out) {
+  const mesh::Result& res = fe.result(v);
+  const lumped::Data& cons = same_reading() ? lumped_data[i] : consistent_data[i];
+  if (res.status.ok()) pair(lumped_data[i], cons, v, res.platform_modes, pairing);
+  VariantResult& r = out.at(ModelKind::Fe, v);
+  copy_fe(res, pairing, r);
+  name_modes(r);
+  if (res.status.ok()) {
+    const mesh::Mesh& fm = fe.mesh(v);
+    r.mode_shapes = fm.mode_shapes();
+    r.mass_mode_shapes = fm.system().M() * fm.mode_shapes();
+  }
+}
+
+void Evaluator::Impl::take_error(const mesh::Data& fe, const mesh::Data& half,
+                                 const mesh::Data* quarter, Variant v, double seconds,
+                                 PoseRecord& out) const {
+  DiscretisationError e = estimate_discretisation_error(
+      fe.result(v), half.result(v), quarter ? &quarter->result(v) : nullptr,
+      frequency_order(settings.fe), settings.mech.link[5].length);
+  VariantResult& r = out.at(ModelKind::Fe, v);
+  r.frequency_disc_rel = std::move(e.frequency_rel);
+  r.deflection_disc_rel = e.deflection_rel;
+  r.disc_seconds = seconds;
+}
+
 Evaluator::Evaluator(const Settings& settings, Selection selection)
     : impl_(std::make_unique<Impl>(settings, selection)) {}
 Evaluator::~Evaluator() = default;
 Evaluator::Evaluator(Evaluator&&) noexcept = default;
 Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
 
+bool Evaluator::batched() const { return impl_->selection.fe_batch && mesh::batched(impl_->fe); }
+
 PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
   Impl& m = *impl_;
   PoseRecord out;
-  out.x_mm = x_mm;
-  out.y_mm = y_mm;
-  const mechanism::Pose pose{x_mm * 1e-3, y_mm * 1e-3, 0.0};
-  const auto t0 = Clock::now();
-  out.reason = mechanism::workspace_check(m.lumped.mech, m.mech, pose);
-  out.ik_seconds = seconds_since(t0);
-  if (out.reason != mechanism::Reason::Reachable) return out;
-  const mechanism::Data& md = m.mech;
-  out.joints = {md.q1, md.q2, md.phi, md.cursor_length, md.joints};
-
-  // Every model below works on md: the inverse kinematics is not solved again.
-  bool lumped_done[2] = {false, false};
-  if (m.selection.lumped) {
-    for (int v = 0; v < 2; ++v) {
-      if (!m.selection.has(static_cast<Variant>(v))) continue;
-      auto& r = out.r[0][v];
-      const auto t = Clock::now();
-      lumped::evaluate(m.lumped, m.lumped_data, md, static_cast<Variant>(v));
-      r.seconds = seconds_since(t);
-      if (v == 0) {
-        copy_lumped(m.lumped_data.passive, r);
-        r.k7 = m.lumped_data.k7;
-      } else {
-        copy_lumped(m.lumped_data.no_passive, r);
-      }
-      lumped_done[v] = true;
+  if (!m.begin(x_mm, y_mm, 0, out) || !m.selection.fe) return out;
+  const mechanism::Data& md = m.mech[0];
+  mesh::Data& fe = m.fe_data.lanes[0];
+  mesh::Data& half = m.fe_half_data.lanes[0];
+  mesh::Data& quarter = m.fe_quarter_data.lanes[0];
+  for (const Variant mv : kVariants) {
+    if (!m.selection.has(mv)) continue;
+    if (!warm) fe.mesh(mv).clear_warm_start();
+    const double below_hz = m.below_hz(0, mv);
+    const fem::Status st = mesh::evaluate(m.fe, fe, md, mv, below_hz);
+    m.take_fe(0, fe, mv, out);
+    if (!st.ok() || !m.has_half) continue;
+    const auto t = Clock::now();
+    if (!warm) half.mesh(mv).clear_warm_start();
+    // The statuses are in the results.
+    (void)mesh::evaluate(m.fe_half, half, md, mv, below_hz);
+    if (m.has_quarter) {
+      if (!warm) quarter.mesh(mv).clear_warm_start();
+      (void)mesh::evaluate(m.fe_quarter, quarter, md, mv, below_hz);
     }
-  }
-  if (m.selection.fe) {
-    // The pairing needs the lumped modes of this pose in the caller's reading (MAC weighting)
-    // and in the consistent one (platform share), even when only the FE columns are asked for.
-    const bool same_reading =
-        m.settings.lumped.passive_inertia == lumped::PassiveInertia::Consistent;
-    for (int v = 0; v < 2; ++v) {
-      if (!m.selection.has(static_cast<Variant>(v))) continue;
-      const mechanism::Variant mv = static_cast<Variant>(v);
-      if (!lumped_done[v]) lumped::evaluate(m.lumped, m.lumped_data, md, mv);
-      const lumped::Data& cons = same_reading ? m.lumped_data : m.consistent_data;
-      if (!same_reading) lumped::evaluate(m.consistent, m.consistent_data, md, mv);
-      if (!warm) m.fe_data.mesh(mv).clear_warm_start();
-      const double below_hz = modes_below_hz(m.settings, m.lumped_data, mv);
-      const fem::Status st = mesh::evaluate(m.fe, m.fe_data, md, mv, below_hz);
-      if (st.ok()) pair(m.lumped_data, cons, mv, m.fe_data.result(mv).platform_modes, m.pairing);
-      copy_fe(m.fe_data.result(mv), m.pairing, out.r[1][v]);
-      name_modes(out.r[1][v]);
-      if (st.ok()) {
-        const mesh::Mesh& fm = m.fe_data.mesh(mv);
-        out.r[1][v].mode_shapes = fm.mode_shapes();
-        out.r[1][v].mass_mode_shapes = fm.system().M() * fm.mode_shapes();
-      }
-      if (st.ok() && m.has_half) {
-        const auto t = Clock::now();
-        if (!warm) m.fe_half_data.mesh(mv).clear_warm_start();
-        // The statuses are in the results.
-        (void)mesh::evaluate(m.fe_half, m.fe_half_data, md, mv, below_hz);
-        const mesh::Result* quarter = nullptr;
-        if (m.has_quarter) {
-          if (!warm) m.fe_quarter_data.mesh(mv).clear_warm_start();
-          (void)mesh::evaluate(m.fe_quarter, m.fe_quarter_data, md, mv, below_hz);
-          quarter = &m.fe_quarter_data.result(mv);
-        }
-        DiscretisationError e = estimate_discretisation_error(
-            m.fe_data.result(mv), m.fe_half_data.result(mv), quarter,
-            frequency_order(m.settings.fe), m.settings.mech.link[5].length);
-        out.r[1][v].frequency_disc_rel = std::move(e.frequency_rel);
-        out.r[1][v].deflection_disc_rel = e.deflection_rel;
-        out.r[1][v].disc_seconds = seconds_since(t);
-      }
-    }
+    m.take_error(fe, half, m.has_quarter ? &quarter : nullptr, mv, seconds_since(t), out);
   }
   return out;
 }
 
+void Evaluator::record_batch(const double* x_mm, double y_mm, int count, PoseRecord* out) {
+  Impl& m = *impl_;
+  count = std::clamp(count, 0, kBatch);
+  std::array<int, kBatch> slot{};  // slot[j]: the pose in FE lane j
+  int reachable = 0;
+  for (int i = 0; i < count; ++i)
+    if (m.begin(x_mm[i], y_mm, i, out[i])) slot[reachable++] = i;
+  if (!m.selection.fe || reachable == 0) return;
+  if (!batched()) {
+    for (int j = 0; j < reachable; ++j) {
+      const int i = slot[j];
+      for (const Variant mv : kVariants) {
+        if (!m.selection.has(mv)) continue;
+        m.fe_data.lanes[0].mesh(mv).clear_warm_start();
+        const fem::Status st =
+            mesh::evaluate(m.fe, m.fe_data.lanes[0], m.mech[i], mv, m.below_hz(i, mv));
+        m.take_fe(i, m.fe_data.lanes[0], mv, out[i]);
+        if (!st.ok() || !m.has_half) continue;
+        const auto t = Clock::now();
+        mesh::Data& half = m.fe_half_data.lanes[0];
+        mesh::Data& quarter = m.fe_quarter_data.lanes[0];
+        half.mesh(mv).clear_warm_start();
+        (void)mesh::evaluate(m.fe_half, half, m.mech[i], mv, m.below_hz(i, mv));
+        if (m.has_quarter) {
+          quarter.mesh(mv).clear_warm_start();
+          (void)mesh::evaluate(m.fe_quarter, quarter, m.mech[i], mv, m.below_hz(i, mv));
+        }
+        m.take_error(m.fe_data.lanes[0], half, m.has_quarter ? &quarter : nullptr, mv,
+                     seconds_since(t), out[i]);
+      }
+    }
+    return;
+  }
+  std::array<const mechanism::Data*, kBatch> poses{};
+  std::array<double, kBatch> below{};
+  for (const Variant mv : kVariants) {
+    if (!m.selection.has(mv)) continue;
+    for (int j = 0; j < reachable; ++j) {
+      poses[j] = &m.mech[slot[j]];
+      below[j] = m.below_hz(slot[j], mv);
+    }
+    mesh::evaluate_batch(m.fe, m.fe_data, poses.data(), reachable, mv, below.data());
+    // The poses whose FE solved are solved again on the half and quarter meshes.
+    std::array<int, kBatch> lane{};
+    int solved = 0;
+    for (int j = 0; j < reachable; ++j) {
+      m.take_fe(slot[j], m.fe_data.lanes[j], mv, out[slot[j]]);
+      if (m.fe_data.lanes[j].result(mv).status.ok()) {
+        lane[solved] = j;
+        poses[solved] = &m.mech[slot[j]];
+        below[solved] = m.below_hz(slot[j], mv);
+        ++solved;
+      }
+    }
+    if (!m.has_half || solved == 0) continue;
+    const auto t = Clock::now();
+    mesh::evaluate_batch(m.fe_half, m.fe_half_data, poses.data(), solved, mv, below.data());
+    if (m.has_quarter)
+      mesh::evaluate_batch(m.fe_quarter, m.fe_quarter_data, poses.data(), solved, mv, below.data());
+    const double seconds = seconds_since(t) / solved;
+    for (int h = 0; h < solved; ++h)
+      m.take_error(m.fe_data.lanes[lane[h]], m.fe_half_data.lanes[h],
+                   m.has_quarter ? &m.fe_quarter_data.lanes[h] : nullptr, mv, seconds,
+                   out[slot[lane[h]]]);
+  }
+}
+
 const mesh::Mesh* Evaluator::fe_mesh(Variant v) const {
-  const auto& mesh = impl_->fe_data.mesh(v);
+  const auto& mesh = impl_->fe_data.lanes[0].mesh(v);
   return mesh.built() ? &mesh : nullptr;
 }
 
 Evaluator::FeShape Evaluator::fe_shape(Variant v) const {
   FeShape s;
-  const auto& mesh = impl_->fe_data.mesh(v);
+  const auto& mesh = impl_->fe_data.lanes[0].mesh(v);
   if (!mesh.built()) return s;
   for (const auto& n : mesh.fem_model().nodes()) s.nodes.emplace_back(n.x, n.y);
   for (const auto& b : mesh.fem_model().beams()) s.elements.emplace_back(b.n1, b.n2);

@@ -38,6 +38,9 @@ struct Selection {
   bool passive = true, no_passive = true;
   // The FE solved again on the half mesh for its discretisation error (compare/fe_error.hpp).
   bool fe_error = false;
+  // A map's FE poses in batches of a grid line (mesh::evaluate_batch; `--no-fe-batch`: one by
+  // one, each warm-started from the previous pose).
+  bool fe_batch = true;
 
   bool has(ModelKind m) const { return m == ModelKind::Lumped ? lumped : fe; }
   bool has(Variant v) const { return v == Variant::Passive ? passive : no_passive; }
@@ -126,6 +129,13 @@ class Evaluator {
   // B at (x_mm, y_mm), theta_B = 0. The position stays in the millimetres the user gave (it is
   // the grid coordinate written back unchanged); it becomes metres here, once.
   PoseRecord record(double x_mm, double y_mm, bool warm = false);
+  // The records of up to kBatch poses (x_mm[i], y_mm) of a grid line, into out[0..count), as
+  // record() at each, cold; the FE of the poses runs batched (mesh::evaluate_batch) when
+  // batched(), otherwise pose by pose.
+  static constexpr int kBatch = 8;
+  void record_batch(const double* x_mm, double y_mm, int count, PoseRecord* out);
+  // Selection::fe_batch and a mesh that is batched (mesh::batched).
+  bool batched() const;
 
   // After record(): node coordinates, element connectivity and mode shapes of the last FE
   // solve of a variant, for drawing (empty when the FE did not run).

@@ -395,18 +395,24 @@ Status EigenSolver::solve(const System& system, const EigenOptions& options, Mod
   Impl& d = *impl_;
   const int k = static_cast<int>(out.eigenvalues.size());
   if (!d.mx_current || d.mx_all.cols() != k) d.mx_all.noalias() = system.Mr() * out.shapes;
-  d.rq_full.resize(system.num_full(), k);
-  system.expand(out.shapes, d.rq_full);
+  rayleigh_quotients(system, d.mx_all, d.rq_full, out);
+  return st;
+}
+
+void rayleigh_quotients(const System& system, const Eigen::MatrixXd& mx, Eigen::MatrixXd& full,
+                        Modes& modes) {
+  const int k = static_cast<int>(modes.eigenvalues.size());
+  full.resize(system.num_full(), k);
+  system.expand(modes.shapes, full);
   for (int j = 0; j < k; ++j) {
-    const double m = out.shapes.col(j).dot(d.mx_all.col(j));
-    if (m > 0.0) out.eigenvalues[j] = system.strain_energy(d.rq_full.col(j)) / m;
+    const double m = modes.shapes.col(j).dot(mx.col(j));
+    if (m > 0.0) modes.eigenvalues[j] = system.strain_energy(full.col(j)) / m;
   }
   for (int j = 1; j < k; ++j)
-    for (int i = j; i > 0 && out.eigenvalues[i] < out.eigenvalues[i - 1]; --i) {
-      std::swap(out.eigenvalues[i], out.eigenvalues[i - 1]);
-      out.shapes.col(i).swap(out.shapes.col(i - 1));
+    for (int i = j; i > 0 && modes.eigenvalues[i] < modes.eigenvalues[i - 1]; --i) {
+      std::swap(modes.eigenvalues[i], modes.eigenvalues[i - 1]);
+      modes.shapes.col(i).swap(modes.shapes.col(i - 1));
     }
-  return st;
 }
 
 Status EigenSolver::solve_uncertified(const SparseMatrix& Kr, const SparseMatrix& Mr,

@@ -104,6 +104,12 @@ class EigenSolver {
   std::unique_ptr<Impl> impl_;
 };
 
+// EigenSolver::solve(System&)'s refinement: each eigenvalue replaced by the Rayleigh quotient of
+// its mode, x^T K x (System::strain_energy) / x^T M_r x with mx = M_r * modes.shapes, then
+// re-sorted; `full` is workspace.
+void rayleigh_quotients(const System& system, const Eigen::MatrixXd& mx, Eigen::MatrixXd& full,
+                        Modes& modes);
+
 // Dense path (Eigen's GeneralizedSelfAdjointEigenSolver): all eigenpairs, the lowest k kept.
 Status solve_dense_eigen(const SparseMatrix& Kr, const SparseMatrix& Mr, int num_modes, Modes& out);
 

@@ -27,6 +27,7 @@ compare::Selection selection_of(const nlohmann::json& j, const std::string& file
       throw ReadError(file + ": selection.models holds " + m.dump());
   }
   s.fe_error = j.value("fe_error", false);
+  s.fe_batch = j.value("fe_batch", false);
   for (const auto& v : j.at("variants")) {
     if (v == "passive")
       s.passive = true;

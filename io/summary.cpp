@@ -97,6 +97,7 @@ nlohmann::json selection_json(const compare::Selection& s) {
   if (s.lumped) j["models"].push_back("lumped");
   if (s.fe) j["models"].push_back("fe");
   j["fe_error"] = s.fe && s.fe_error;
+  j["fe_batch"] = s.fe && s.fe_batch;
   if (s.passive) j["variants"].push_back("passive");
   if (s.no_passive) j["variants"].push_back("no_passive");
   return j;

@@ -171,6 +171,25 @@ bool compute_line(compare::Evaluator& evaluator, const compare::Grid& grid, std:
                   const std::function<void(std::size_t ix)>& after) {
   const std::size_t nx = grid.x_mm.size();
   poses.resize(nx);
+  if (evaluator.batched()) {
+    // Blocks of kBatch poses from the line's first: every pose is solved cold, so its numbers
+    // depend neither on the thread nor on the other poses of its block.
+    constexpr std::size_t B = compare::Evaluator::kBatch;
+    for (std::size_t i0 = 0; i0 < nx; i0 += B) {
+      if (proceed && !proceed()) return false;
+      const std::size_t count = std::min(B, nx - i0);
+      evaluator.record_batch(&grid.x_mm[i0], grid.y_mm[iy], static_cast<int>(count), &poses[i0]);
+      for (std::size_t ix = i0; ix < i0 + count; ++ix) {
+        if (ix > 0) {
+          compare::track_lowest_mode(poses[ix - 1], poses[ix]);
+          compare::drop_mode_shapes(poses[ix - 1]);
+        }
+        if (after) after(ix);
+      }
+    }
+    if (nx > 0) compare::drop_mode_shapes(poses[nx - 1]);
+    return true;
+  }
   bool previous_reachable = false;
   for (std::size_t ix = 0; ix < nx; ++ix) {
     if (proceed && !proceed()) return false;

@@ -10,12 +10,9 @@
 
 #include "fem/element.hpp"
 #include "mechanism/kinematics.hpp"
+#include "mesh/stages.hpp"
 
 namespace stiffmap::mesh {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-using mechanism::Vec2;
 
 double seconds_since(Clock::time_point& t) {
   const Clock::time_point now = Clock::now();
@@ -23,6 +20,10 @@ double seconds_since(Clock::time_point& t) {
   t = now;
   return s;
 }
+
+namespace {
+
+using mechanism::Vec2;
 
 fem::Section make_section(const mechanism::Params& p, double area, double inertia, double mass,
                           double length) {
@@ -243,195 +244,228 @@ struct Layout {
   }
 };
 
-// The stages of one variant's solve at a pose: topology, (re)mesh, assemble, factorize, the
-// unit load cases, the eigen solve and the energy shares.
-struct Stages {
-  // Element count of every member at this pose, into c (no allocation once sized).
-  static void topology(const Model& model, const mechanism::Data& md, Variant v,
-                       std::vector<int>& c) {
-    c.assign(kMemberCount, 0);
-    const auto set = [&](Member id, double length) {
-      c[static_cast<int>(id)] = model.elements_for(length);
-    };
-    set(Member::Link1, model.mech.L1);
-    set(Member::Link2, model.mech.L2);
-    set(Member::Link3, model.mech.L3);
-    set(Member::Link4, model.mech.L4);
-    if (model.options.platform == MemberModel::Beam)
-      c[static_cast<int>(Member::Platform)] = 2 * model.elements_for(model.mech.L5);
-    if (v == Variant::Passive) {
-      set(Member::Crank7, model.mech.L7);
-      set(Member::Crank8, model.mech.L8);
-      set(Member::Coupler7, model.mech.L6);
-      set(Member::Coupler8, model.mech.L6);
-      if (model.options.cursor == MemberModel::Beam) set(Member::Cursor, md.cursor_length);
-    }
+// Element count of every member at this pose, into c (no allocation once sized).
+void Stages::topology(const Model& model, const mechanism::Data& md, Variant v,
+                      std::vector<int>& c) {
+  c.assign(kMemberCount, 0);
+  const auto set = [&](Member id, double length) {
+    c[static_cast<int>(id)] = model.elements_for(length);
+  };
+  set(Member::Link1, model.mech.L1);
+  set(Member::Link2, model.mech.L2);
+  set(Member::Link3, model.mech.L3);
+  set(Member::Link4, model.mech.L4);
+  if (model.options.platform == MemberModel::Beam)
+    c[static_cast<int>(Member::Platform)] = 2 * model.elements_for(model.mech.L5);
+  if (v == Variant::Passive) {
+    set(Member::Crank7, model.mech.L7);
+    set(Member::Crank8, model.mech.L8);
+    set(Member::Coupler7, model.mech.L6);
+    set(Member::Coupler8, model.mech.L6);
+    if (model.options.cursor == MemberModel::Beam) set(Member::Cursor, md.cursor_length);
   }
+}
 
-  // Returns true when the previous topology was reused.
-  static bool mesh(const Model& model, const mechanism::Data& md, Variant v, Mesh& m) {
-    std::vector<int>& counts = m.scratch_counts_;
-    topology(model, md, v, counts);
-    const bool reuse = m.system_ && counts == m.counts_;
-    Layout a{m, model, !reuse};
-    a.layout(md, v, counts);
-    if (!reuse) {
-      m.counts_ = counts;
-      m.system_.reset();
-      m.statics_ = fem::StaticSolver{};
-      m.eigen_ = fem::EigenSolver{};
-      m.warm_.resize(0, 0);
-    }
-    return reuse;
+// Returns true when the previous topology was reused.
+bool Stages::mesh(const Model& model, const mechanism::Data& md, Variant v, Mesh& m) {
+  std::vector<int>& counts = m.scratch_counts_;
+  topology(model, md, v, counts);
+  const bool reuse = m.system_ && counts == m.counts_;
+  Layout a{m, model, !reuse};
+  a.layout(md, v, counts);
+  if (!reuse) {
+    m.counts_ = counts;
+    m.system_.reset();
+    m.statics_ = fem::StaticSolver{};
+    m.eigen_ = fem::EigenSolver{};
+    m.warm_.resize(0, 0);
   }
+  return reuse;
+}
 
-  static void build_only(const Model& model, const mechanism::Data& md, Variant v, Mesh& m) {
-    if (mesh(model, md, v, m))
-      m.system_->update(m.fem_);
-    else
-      m.system_ = std::make_unique<fem::System>(m.fem_);
-  }
+void Stages::build_only(const Model& model, const mechanism::Data& md, Variant v, Mesh& m) {
+  if (mesh(model, md, v, m))
+    m.system_->update(m.fem_);
+  else
+    m.system_ = std::make_unique<fem::System>(m.fem_);
+}
 
-  // Share of each mode's kinetic energy per member: phi_e^T M_e phi_e with fem's element mass
-  // matrix M_e = R^T M_local R (R the element's rotation), evaluated as (R phi_e)^T M_local
-  // (R phi_e); the point masses into the last row. Fixed-size temporaries: no allocation once
-  // res.member_energy has its size.
-  static void member_energy(const Mesh& m, int k, Result& res) {
-    res.member_energy.setZero(kMemberCount + 1, k);
-    const fem::Model& f = m.fem_;
-    const Eigen::MatrixXd& phi = m.modes_full_;
-    for (std::size_t e = 0; e < f.beams().size(); ++e) {
-      const fem::Beam& b = f.beams()[e];
-      const fem::Node& p = f.nodes()[b.n1];
-      const fem::Node& q = f.nodes()[b.n2];
-      const double dx = q.x - p.x, dy = q.y - p.y, L = std::hypot(dx, dy);
-      const double c = dx / L, s = dy / L;
-      const fem::Matrix6 Ml = fem::local_mass(f.sections()[b.section], L, b.theory, f.mass_kind);
-      const int d1 = f.dof(b.n1, fem::Dof::Ux), d2 = f.dof(b.n2, fem::Dof::Ux);
-      const int row = static_cast<int>(m.members_[e]);
-      for (int j = 0; j < k; ++j) {
-        Eigen::Matrix<double, 6, 1> u;
-        for (const auto& [o, d] : {std::pair{0, d1}, std::pair{3, d2}}) {
-          const double ux = phi(d, j), uy = phi(d + 1, j);
-          u(o) = c * ux + s * uy;
-          u(o + 1) = -s * ux + c * uy;
-          u(o + 2) = phi(d + 2, j);
-        }
-        res.member_energy(row, j) += u.dot(Ml * u);
+// Share of each mode's kinetic energy per member: phi_e^T M_e phi_e with fem's element mass
+// matrix M_e = R^T M_local R (R the element's rotation), evaluated as (R phi_e)^T M_local
+// (R phi_e); the point masses into the last row. Fixed-size temporaries: no allocation once
+// res.member_energy has its size.
+void Stages::member_energy(const Mesh& m, int k, Result& res) {
+  res.member_energy.setZero(kMemberCount + 1, k);
+  const fem::Model& f = m.fem_;
+  const Eigen::MatrixXd& phi = m.modes_full_;
+  for (std::size_t e = 0; e < f.beams().size(); ++e) {
+    const fem::Beam& b = f.beams()[e];
+    const fem::Node& p = f.nodes()[b.n1];
+    const fem::Node& q = f.nodes()[b.n2];
+    const double dx = q.x - p.x, dy = q.y - p.y, L = std::hypot(dx, dy);
+    const double c = dx / L, s = dy / L;
+    const fem::Matrix6 Ml = fem::local_mass(f.sections()[b.section], L, b.theory, f.mass_kind);
+    const int d1 = f.dof(b.n1, fem::Dof::Ux), d2 = f.dof(b.n2, fem::Dof::Ux);
+    const int row = static_cast<int>(m.members_[e]);
+    for (int j = 0; j < k; ++j) {
+      Eigen::Matrix<double, 6, 1> u;
+      for (const auto& [o, d] : {std::pair{0, d1}, std::pair{3, d2}}) {
+        const double ux = phi(d, j), uy = phi(d + 1, j);
+        u(o) = c * ux + s * uy;
+        u(o + 1) = -s * ux + c * uy;
+        u(o + 2) = phi(d + 2, j);
       }
-    }
-    for (const fem::PointMass& pm : f.point_masses()) {
-      const int d = f.dof(pm.node, fem::Dof::Ux);
-      for (int j = 0; j < k; ++j)
-        res.member_energy(kPointMassRow, j) +=
-            pm.m * (phi(d, j) * phi(d, j) + phi(d + 1, j) * phi(d + 1, j)) +
-            pm.J * phi(d + 2, j) * phi(d + 2, j);
+      res.member_energy(row, j) += u.dot(Ml * u);
     }
   }
-
-  template <int N>
-  static fem::Status solve(const Model& model, Mesh& m, Result& res, const mechanism::Data& md,
-                           Variant v, double below_hz) {
-    Clock::time_point t = Clock::now();
-    res.reused = mesh(model, md, v, m);
-    res.seconds.mesh = seconds_since(t);
-
-    if (res.reused) {
-      m.system_->update(m.fem_);
-    } else {
-      m.system_ = std::make_unique<fem::System>(m.fem_);
-      const int full = m.system_->num_full();
-      m.F_.setZero(full, N);
-      for (int c = 0; c < N; ++c) m.F_(m.fem_.dof(m.node_B_, static_cast<fem::Dof>(c)), c) = 1.0;
-      m.U_.setZero(full, N);
-    }
-    const fem::System& sys = *m.system_;
-    res.dofs = sys.num_reduced();
-    res.full_dofs = sys.num_full();
-    res.nodes = m.fem_.num_nodes();
-    res.elements = static_cast<int>(m.fem_.beams().size());
-    res.seconds.assemble = seconds_since(t);
-
-    res.compliance.setZero();
-    res.stiffness.setZero();
-    res.deflection.setZero();
-    res.frequencies_hz.clear();
-    res.platform_modes.setZero();
-    res.member_energy.setZero();
-    res.seconds.statics = res.seconds.eigen = 0;
-    res.certificate = fem::Certificate{};
-    res.modes_below = -1;
-
-    res.status = m.statics_.factorize(sys);
-    res.seconds.factor = seconds_since(t);
-    if (!res.status.ok()) return res.status;
-    m.statics_.set_refinement(model.options.refine);
-    res.status = m.statics_.solve(sys, m.F_, m.U_);
-    if (!res.status.ok()) return res.status;
-    const double static_residual = model.options.certify ? m.statics_.relative_residual(sys) : 0.0;
-    const int dB = m.fem_.dof(m.node_B_, fem::Dof::Ux);
-    res.compliance.topLeftCorner<N, N>() = m.U_.block<N, N>(dB, 0);
-    res.stiffness.topLeftCorner<N, N>() =
-        res.compliance.topLeftCorner<N, N>().inverse();  // N <= 3: closed-form inverse
-    res.deflection.head<N>() = res.compliance.topLeftCorner<N, N>() * model.load.head<N>();
-    res.static_mass.setZero();
-    if (model.options.static_mass) {
-      const Eigen::MatrixXd& q = m.statics_.reduced_solution();
-      const Eigen::MatrixXd Mq = sys.Mr().selfadjointView<Eigen::Lower>() * q;
-      res.static_mass.topLeftCorner<N, N>() = q.transpose() * Mq;
-    }
-    res.seconds.statics = seconds_since(t);
-
-    fem::EigenOptions eo;
-    eo.num_modes = model.options.modes;
-    if (below_hz > 0) {
-      const double w = 2 * std::numbers::pi * below_hz;
-      int below = -1;
-      for (int p = 0; p < 4 && below < 0; ++p)
-        below = m.eigen_.count_below(sys.Kr(), sys.Mr(), w * w * (1 + 1e-9 * (1 << p)));
-      res.modes_below = below;
-      eo.num_modes = std::max(3, below);
-      if (model.options.modes_max > 0)
-        eo.num_modes = std::min(eo.num_modes, model.options.modes_max);
-    }
-    eo.num_modes = std::min(eo.num_modes, res.dofs - 1);
-    eo.method = fem::EigenMethod::StandardLanczos;
-    eo.shift = 0.0;  // K_r has just factorized: positive definite, and its factor is reused
-    eo.stiffness_factor = &m.statics_.cholesky();
-    eo.certify = model.options.certify;
-    eo.rayleigh_quotient = model.options.refine;
-    eo.start = (res.reused && m.warm_.rows() == res.dofs && m.warm_.cols() == eo.num_modes)
-                   ? &m.warm_
-                   : nullptr;
-    res.status = m.eigen_.solve(sys, eo, m.modes_);
-    res.certificate = m.modes_.certificate;
-    res.certificate.static_residual = static_residual;
-    if (res.certificate.certified() && static_residual > fem::kStaticResidualBound)
-      res.certificate.status = fem::Certification::Residual;
-    if (!res.status.ok()) return res.status;
-    const int k = static_cast<int>(m.modes_.eigenvalues.size());
-    for (int i = 0; i < k; ++i) {
-      if (!(m.modes_.eigenvalues(i) > 0)) {
-        res.status =
-            fem::Status::failure(fem::StatusCode::NotPositiveDefinite,
-                                 "FE eigenvalue " + std::to_string(i) + " is " +
-                                     std::to_string(m.modes_.eigenvalues(i)) + " (not positive)");
-        return res.status;
-      }
-    }
-    m.warm_ = m.modes_.shapes;
-    m.modes_full_.resize(res.full_dofs, k);
-    sys.expand(m.modes_.shapes, m.modes_full_);
-    res.platform_modes.setZero(3, k);
-    res.platform_modes.topRows<N>() = m.modes_full_.block(dB, 0, N, k);
-    res.frequencies_hz.resize(k);
-    for (int i = 0; i < k; ++i)
-      res.frequencies_hz[i] = std::sqrt(m.modes_.eigenvalues(i)) / (2 * std::numbers::pi);
-    member_energy(m, k, res);
-    res.seconds.eigen = seconds_since(t);
-    return res.status;
+  for (const fem::PointMass& pm : f.point_masses()) {
+    const int d = f.dof(pm.node, fem::Dof::Ux);
+    for (int j = 0; j < k; ++j)
+      res.member_energy(kPointMassRow, j) +=
+          pm.m * (phi(d, j) * phi(d, j) + phi(d + 1, j) * phi(d + 1, j)) +
+          pm.J * phi(d + 2, j) * phi(d + 2, j);
   }
-};
+}
+
+template <int N>
+void Stages::prepare(const Model& model, Mesh& m, Result& res, const mechanism::Data& md,
+                     Variant v) {
+  Clock::time_point t = Clock::now();
+  res.reused = mesh(model, md, v, m);
+  res.seconds = Seconds{};
+  res.seconds.mesh = seconds_since(t);
+  if (res.reused) {
+    m.system_->update(m.fem_);
+  } else {
+    m.system_ = std::make_unique<fem::System>(m.fem_);
+    const int full = m.system_->num_full();
+    m.F_.setZero(full, N);
+    for (int c = 0; c < N; ++c) m.F_(m.fem_.dof(m.node_B_, static_cast<fem::Dof>(c)), c) = 1.0;
+    m.U_.setZero(full, N);
+  }
+  const fem::System& sys = *m.system_;
+  res.dofs = sys.num_reduced();
+  res.full_dofs = sys.num_full();
+  res.nodes = m.fem_.num_nodes();
+  res.elements = static_cast<int>(m.fem_.beams().size());
+  res.seconds.assemble = seconds_since(t);
+  res.compliance.setZero();
+  res.stiffness.setZero();
+  res.deflection.setZero();
+  res.static_mass.setZero();
+  res.frequencies_hz.clear();
+  res.platform_modes.setZero();
+  res.member_energy.setZero();
+  res.certificate = fem::Certificate{};
+  res.modes_below = -1;
+}
+
+template <int N>
+void Stages::read_statics(const Model& model, const Mesh& m, const Eigen::MatrixXd& q,
+                          Result& res) {
+  const int dB = m.fem_.dof(m.node_B_, fem::Dof::Ux);
+  res.compliance.topLeftCorner<N, N>() = m.U_.block<N, N>(dB, 0);
+  res.stiffness.topLeftCorner<N, N>() =
+      res.compliance.topLeftCorner<N, N>().inverse();  // N <= 3: closed-form inverse
+  res.deflection.head<N>() = res.compliance.topLeftCorner<N, N>() * model.load.head<N>();
+  if (model.options.static_mass) {
+    const Eigen::MatrixXd Mq = m.system_->Mr().selfadjointView<Eigen::Lower>() * q;
+    res.static_mass.topLeftCorner<N, N>() = q.transpose() * Mq;
+  }
+}
+
+int Stages::mode_count(const Model& model, const Result& res, int below) {
+  int k = model.options.modes;
+  if (below != -2) {
+    k = std::max(3, below);
+    if (model.options.modes_max > 0) k = std::min(k, model.options.modes_max);
+  }
+  return std::min(k, res.dofs - 1);
+}
+
+template <int N>
+fem::Status Stages::finish_modes(Mesh& m, Result& res) {
+  const int k = static_cast<int>(m.modes_.eigenvalues.size());
+  for (int i = 0; i < k; ++i) {
+    if (!(m.modes_.eigenvalues(i) > 0)) {
+      res.status =
+          fem::Status::failure(fem::StatusCode::NotPositiveDefinite,
+                               "FE eigenvalue " + std::to_string(i) + " is " +
+                                   std::to_string(m.modes_.eigenvalues(i)) + " (not positive)");
+      return res.status;
+    }
+  }
+  const fem::System& sys = *m.system_;
+  const int dB = m.fem_.dof(m.node_B_, fem::Dof::Ux);
+  m.warm_ = m.modes_.shapes;
+  m.modes_full_.resize(res.full_dofs, k);
+  sys.expand(m.modes_.shapes, m.modes_full_);
+  res.platform_modes.setZero(3, k);
+  res.platform_modes.topRows<N>() = m.modes_full_.block(dB, 0, N, k);
+  res.frequencies_hz.resize(k);
+  for (int i = 0; i < k; ++i)
+    res.frequencies_hz[i] = std::sqrt(m.modes_.eigenvalues(i)) / (2 * std::numbers::pi);
+  member_energy(m, k, res);
+  return res.status;
+}
+
+template <int N>
+fem::Status Stages::solve(const Model& model, Mesh& m, Result& res, const mechanism::Data& md,
+                          Variant v, double below_hz) {
+  prepare<N>(model, m, res, md, v);
+  return solve_prepared<N>(model, m, res, below_hz);
+}
+
+template <int N>
+fem::Status Stages::solve_prepared(const Model& model, Mesh& m, Result& res, double below_hz) {
+  Clock::time_point t = Clock::now();
+  const fem::System& sys = *m.system_;
+  res.status = m.statics_.factorize(sys);
+  res.seconds.factor = seconds_since(t);
+  if (!res.status.ok()) return res.status;
+  m.statics_.set_refinement(model.options.refine);
+  res.status = m.statics_.solve(sys, m.F_, m.U_);
+  if (!res.status.ok()) return res.status;
+  const double static_residual = model.options.certify ? m.statics_.relative_residual(sys) : 0.0;
+  read_statics<N>(model, m, m.statics_.reduced_solution(), res);
+  res.seconds.statics = seconds_since(t);
+
+  int below = -2;
+  if (below_hz > 0) {
+    const double w = 2 * std::numbers::pi * below_hz;
+    below = -1;
+    for (int p = 0; p < 4 && below < 0; ++p)
+      below = m.eigen_.count_below(sys.Kr(), sys.Mr(), w * w * (1 + 1e-9 * (1 << p)));
+    res.modes_below = below;
+  }
+  fem::EigenOptions eo;
+  eo.num_modes = mode_count(model, res, below);
+  eo.method = fem::EigenMethod::StandardLanczos;
+  eo.shift = 0.0;  // K_r has just factorized: positive definite, and its factor is reused
+  eo.stiffness_factor = &m.statics_.cholesky();
+  eo.certify = model.options.certify;
+  eo.rayleigh_quotient = model.options.refine;
+  eo.start = (res.reused && m.warm_.rows() == res.dofs && m.warm_.cols() == eo.num_modes) ? &m.warm_
+                                                                                          : nullptr;
+  res.status = m.eigen_.solve(sys, eo, m.modes_);
+  res.certificate = m.modes_.certificate;
+  res.certificate.static_residual = static_residual;
+  if (res.certificate.certified() && static_residual > fem::kStaticResidualBound)
+    res.certificate.status = fem::Certification::Residual;
+  if (!res.status.ok()) return res.status;
+  const fem::Status st = finish_modes<N>(m, res);
+  res.seconds.eigen = seconds_since(t);
+  return st;
+}
+
+template void Stages::prepare<2>(const Model&, Mesh&, Result&, const mechanism::Data&, Variant);
+template void Stages::prepare<3>(const Model&, Mesh&, Result&, const mechanism::Data&, Variant);
+template void Stages::read_statics<2>(const Model&, const Mesh&, const Eigen::MatrixXd&, Result&);
+template void Stages::read_statics<3>(const Model&, const Mesh&, const Eigen::MatrixXd&, Result&);
+template fem::Status Stages::finish_modes<2>(Mesh&, Result&);
+template fem::Status Stages::finish_modes<3>(Mesh&, Result&);
+template fem::Status Stages::solve_prepared<2>(const Model&, Mesh&, Result&, double);
+template fem::Status Stages::solve_prepared<3>(const Model&, Mesh&, Result&, double);
 
 void build_mesh(const Model& model, Data& data, const mechanism::Data& pose, Variant variant) {
   Stages::build_only(model, pose, variant, data.mesh(variant));

@@ -8,6 +8,10 @@ enum class MemberModel { Rigid, Beam };
 // Elements of one member at most: above, one pose's solve takes seconds and gigabytes (10^4
 // elements per link: 4.6 s and 0.5 GB a pose; 10^5: minutes).
 inline constexpr int kMaxElementsPerMember = 10000;
+// Meshes of at most this many elements a link are solved in batches of poses (mesh/batch.hpp):
+// above it, the lanes' memory grows by fem::kLanes and the factor no longer fits in cache.
+inline constexpr int kBatchMaxElementsPerLink = 64;
+inline constexpr int kBatchLanes = 8;  // fem::kLanes
 
 struct Options {
   int elements_per_link = 8;
