@@ -26,6 +26,9 @@ using PerLane = std::array<T, kLanes>;
 // The instruction set of the batched kernels on this machine: "avx512", "avx2" or "generic",
 // chosen at the first call; STIFFMAP_SIMD=avx2 or generic forces a lower one (tests compare them).
 const char* batch_isa();
+// Switches every batched kernel of the process to `isa` ("avx512", "avx2", "generic"), for tests
+// and benchmarks comparing them; false (nothing changed) if this machine cannot run it.
+bool set_batch_isa(const char* isa);
 
 // LDL^T of the kLanes matrices A_l = K_l - sigma_l M_l, K_l and M_l symmetric with one pattern
 // (lower triangle of `pattern`, compressed; values in the pattern's value order).
@@ -59,6 +62,11 @@ class BatchLdlt {
   // y = D^{-1/2} L^{-1} P b, and x = P^T L^{-T} D^{-1/2} y (each may alias its input).
   void half_solve(const double* b, double* y) const;
   void half_solve_t(const double* y, double* x) const;
+  // CHOLMOD's fill-reducing permutation: row k of P A P^T is row perm[k] of A (null before
+  // analyze). The solves share one workspace: one thread at a time per object.
+  const int* permutation() const;
+  // The sigma_l of the last factorization of each lane (0 where M was null).
+  const PerLane<double>& shifts() const;
 
  private:
   struct Impl;

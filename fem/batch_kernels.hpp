@@ -1,0 +1,64 @@
+#pragma once
+// Internal to fem/batch_*.cpp: the symbolic schedule of a BatchLdlt and the SoA kernels, one
+// table per instruction set (fem/batch_ldlt.cpp). Vectors are n x kLanes, value i of lane l at
+// [i * kLanes + l].
+#include <cstddef>
+#include <new>
+#include <vector>
+
+#include "fem/batch.hpp"
+
+namespace stiffmap::fem::batch_detail {
+
+template <class T>
+struct AlignedAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  AlignedAllocator() = default;
+  template <class U>
+  AlignedAllocator(const AlignedAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  friend bool operator==(const AlignedAllocator&, const AlignedAllocator&) { return true; }
+};
+
+using Buffer = std::vector<double, AlignedAllocator<double>>;
+
+// CHOLMOD's ordering and elimination tree turned into flat index lists for an up-looking
+// L D L^T (Davis' LDL): row k of L is computed from the columns in its pattern, ascending.
+struct Schedule {
+  int n = 0;
+  std::vector<int> outer, inner;  // the analysed pattern (full storage as given)
+  std::vector<int> perm, pinv;    // C = P A P^T: C(i, j) = A(perm[i], perm[j])
+  // Column k of the upper triangle of C: rows a_row[t], pattern value index a_src[t], t in
+  // [a_beg[k], a_beg[k + 1]).
+  std::vector<int> a_beg, a_row, a_src;
+  std::vector<int> diag_src;  // value index of C_kk, -1 if not stored
+  // Strict lower triangle of L by columns: rows l_row[p], p in [l_beg[j], l_beg[j + 1]).
+  std::vector<int> l_beg, l_row;
+  // Row k of L: columns r_col[e] ascending, with r_pos[e] the position of L(k, r_col[e]).
+  std::vector<int> r_beg, r_col, r_pos;
+};
+
+struct Kernels {
+  const char* name;
+  // lx, d, adiag (C_kk), sqrt_d: the factor; y: n x kLanes workspace, zero on entry and exit.
+  void (*factorize)(const Schedule& s, const double* k, const double* m, const double* sigma,
+                    double* lx, double* d, double* adiag, double* sqrt_d, double* y);
+  void (*forward)(const Schedule& s, const double* lx, double* y);      // y = L^{-1} y
+  void (*backward)(const Schedule& s, const double* lx, double* y);     // y = L^{-T} y
+  void (*divide)(int n, const double* d, double* y);                    // y_i /= d_i
+  void (*gather)(int n, const int* perm, const double* b, double* y);   // y_k = b_perm[k]
+  void (*scatter)(int n, const int* perm, const double* y, double* x);  // x_perm[k] = y_k
+  // y = A x from the lower triangle (i >= j) of a compressed column pattern.
+  void (*symv)(int n, const int* outer, const int* inner, const double* values, const double* x,
+               double* y);
+  void (*dot)(int n, const double* a, const double* b, double* out);     // out_l = sum_i a_il b_il
+  void (*axpy)(int n, const double* alpha, const double* x, double* y);  // y -= alpha_l x
+  // h_c = V_c . w for c < cols (V_c n * kLanes apart), then w -= sum_c h_c V_c.
+  void (*orthogonalize)(int n, int cols, const double* V, double* w, double* h);
+};
+
+const Kernels& kernels();
+
+}  // namespace stiffmap::fem::batch_detail

@@ -1,0 +1,574 @@
+#include <Eigen/CholmodSupport>
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <string_view>
+
+#include "fem/batch.hpp"
+#include "fem/batch_kernels.hpp"
+
+namespace stiffmap::fem {
+
+namespace batch_detail {
+
+namespace {
+
+// One value of every lane. Kernels load into these, work lane by lane and store back: the
+// lane loops then vectorise (one zmm, two ymm or four xmm), and every lane sees the same IEEE
+// operations in the same order whatever the width (no contraction: -ffp-contract=off).
+struct Lanes {
+  double v[kLanes];
+};
+
+[[gnu::always_inline]] inline Lanes load(const double* p) {
+  Lanes r;
+  std::memcpy(&r, p, sizeof r);
+  return r;
+}
+[[gnu::always_inline]] inline void store(double* p, const Lanes& r) {
+  std::memcpy(p, &r, sizeof r);
+}
+[[gnu::always_inline]] inline const double* at(const double* p, int i) {
+  return p + static_cast<std::ptrdiff_t>(i) * kLanes;
+}
+[[gnu::always_inline]] inline double* at(double* p, int i) {
+  return p + static_cast<std::ptrdiff_t>(i) * kLanes;
+}
+
+[[gnu::always_inline]] inline void factorize_body(const Schedule& s, const double* kv,
+                                                  const double* mv, const double* sigma, double* lx,
+                                                  double* d, double* adiag, double* sqrt_d,
+                                                  double* y) {
+  Lanes sg{};
+  if (sigma) sg = load(sigma);
+  const int* a_beg = s.a_beg.data();
+  const int* a_row = s.a_row.data();
+  const int* a_src = s.a_src.data();
+  const int* l_beg = s.l_beg.data();
+  const int* l_row = s.l_row.data();
+  const int* r_beg = s.r_beg.data();
+  const int* r_col = s.r_col.data();
+  const int* r_pos = s.r_pos.data();
+  for (int k = 0; k < s.n; ++k) {
+    for (int t = a_beg[k]; t < a_beg[k + 1]; ++t) {
+      Lanes a = load(at(kv, a_src[t]));
+      if (mv) {
+        const Lanes m = load(at(mv, a_src[t]));
+        for (int l = 0; l < kLanes; ++l) a.v[l] = a.v[l] - sg.v[l] * m.v[l];
+      }
+      store(at(y, a_row[t]), a);
+    }
+    Lanes dk = load(at(y, k));
+    store(at(adiag, k), dk);  // 0 where C_kk is not stored: y is zero outside the pattern
+    store(at(y, k), Lanes{});
+    for (int e = r_beg[k]; e < r_beg[k + 1]; ++e) {
+      const int i = r_col[e];
+      const int pos = r_pos[e];
+      const Lanes yi = load(at(y, i));
+      store(at(y, i), Lanes{});
+      for (int p = l_beg[i]; p < pos; ++p) {
+        double* yr = at(y, l_row[p]);
+        Lanes v = load(yr);
+        const Lanes lp = load(at(lx, p));
+        for (int l = 0; l < kLanes; ++l) v.v[l] -= lp.v[l] * yi.v[l];
+        store(yr, v);
+      }
+      const Lanes di = load(at(d, i));
+      Lanes lki;
+      for (int l = 0; l < kLanes; ++l) {
+        lki.v[l] = yi.v[l] / di.v[l];
+        dk.v[l] -= lki.v[l] * yi.v[l];
+      }
+      store(at(lx, pos), lki);
+    }
+    store(at(d, k), dk);
+    Lanes sq;
+    for (int l = 0; l < kLanes; ++l) sq.v[l] = std::sqrt(dk.v[l]);
+    store(at(sqrt_d, k), sq);
+  }
+}
+
+[[gnu::always_inline]] inline void forward_body(const Schedule& s, const double* lx, double* y) {
+  const int* l_beg = s.l_beg.data();
+  const int* l_row = s.l_row.data();
+  for (int j = 0; j < s.n; ++j) {
+    const Lanes yj = load(at(y, j));
+    for (int p = l_beg[j]; p < l_beg[j + 1]; ++p) {
+      double* yr = at(y, l_row[p]);
+      Lanes v = load(yr);
+      const Lanes lp = load(at(lx, p));
+      for (int l = 0; l < kLanes; ++l) v.v[l] -= lp.v[l] * yj.v[l];
+      store(yr, v);
+    }
+  }
+}
+
+[[gnu::always_inline]] inline void backward_body(const Schedule& s, const double* lx, double* y) {
+  const int* l_beg = s.l_beg.data();
+  const int* l_row = s.l_row.data();
+  for (int j = s.n - 1; j >= 0; --j) {
+    Lanes yj = load(at(y, j));
+    for (int p = l_beg[j]; p < l_beg[j + 1]; ++p) {
+      const Lanes v = load(at(y, l_row[p]));
+      const Lanes lp = load(at(lx, p));
+      for (int l = 0; l < kLanes; ++l) yj.v[l] -= lp.v[l] * v.v[l];
+    }
+    store(at(y, j), yj);
+  }
+}
+
+[[gnu::always_inline]] inline void divide_body(int n, const double* d, double* y) {
+  for (int i = 0; i < n; ++i) {
+    Lanes v = load(at(y, i));
+    const Lanes di = load(at(d, i));
+    for (int l = 0; l < kLanes; ++l) v.v[l] /= di.v[l];
+    store(at(y, i), v);
+  }
+}
+
+[[gnu::always_inline]] inline void gather_body(int n, const int* perm, const double* b, double* y) {
+  for (int k = 0; k < n; ++k) store(at(y, k), load(at(b, perm[k])));
+}
+
+[[gnu::always_inline]] inline void scatter_body(int n, const int* perm, const double* y,
+                                                double* x) {
+  for (int k = 0; k < n; ++k) store(at(x, perm[k]), load(at(y, k)));
+}
+
+[[gnu::always_inline]] inline void symv_body(int n, const int* outer, const int* inner,
+                                             const double* values, const double* x, double* y) {
+  for (int i = 0; i < n; ++i) store(at(y, i), Lanes{});
+  for (int j = 0; j < n; ++j) {
+    const Lanes xj = load(at(x, j));
+    Lanes yj = load(at(y, j));
+    for (int p = outer[j]; p < outer[j + 1]; ++p) {
+      const int i = inner[p];
+      if (i < j) continue;
+      const Lanes a = load(at(values, p));
+      if (i == j) {
+        for (int l = 0; l < kLanes; ++l) yj.v[l] += a.v[l] * xj.v[l];
+        continue;
+      }
+      const Lanes xi = load(at(x, i));
+      Lanes yi = load(at(y, i));
+      for (int l = 0; l < kLanes; ++l) {
+        yi.v[l] += a.v[l] * xj.v[l];
+        yj.v[l] += a.v[l] * xi.v[l];
+      }
+      store(at(y, i), yi);
+    }
+    store(at(y, j), yj);
+  }
+}
+
+[[gnu::always_inline]] inline void dot_body(int n, const double* a, const double* b, double* out) {
+  Lanes s{};
+  for (int i = 0; i < n; ++i) {
+    const Lanes x = load(at(a, i)), z = load(at(b, i));
+    for (int l = 0; l < kLanes; ++l) s.v[l] += x.v[l] * z.v[l];
+  }
+  store(out, s);
+}
+
+[[gnu::always_inline]] inline void axpy_body(int n, const double* alpha, const double* x,
+                                             double* y) {
+  const Lanes al = load(alpha);
+  for (int i = 0; i < n; ++i) {
+    const Lanes xi = load(at(x, i));
+    Lanes yi = load(at(y, i));
+    for (int l = 0; l < kLanes; ++l) yi.v[l] -= al.v[l] * xi.v[l];
+    store(at(y, i), yi);
+  }
+}
+
+[[gnu::always_inline]] inline void orthogonalize_body(int n, int cols, const double* V, double* w,
+                                                      double* h) {
+  const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
+  for (int c = 0; c < cols; ++c) dot_body(n, V + c * stride, w, at(h, c));
+  for (int i = 0; i < n; ++i) {
+    Lanes acc{};
+    for (int c = 0; c < cols; ++c) {
+      const Lanes v = load(at(V + c * stride, i));
+      const Lanes hc = load(at(h, c));
+      for (int l = 0; l < kLanes; ++l) acc.v[l] += v.v[l] * hc.v[l];
+    }
+    Lanes wi = load(at(w, i));
+    for (int l = 0; l < kLanes; ++l) wi.v[l] -= acc.v[l];
+    store(at(w, i), wi);
+  }
+}
+
+// The same bodies compiled three times; a table per instruction set.
+#define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX)                                                     \
+  ATTR void factorize_##SUFFIX(const Schedule& s, const double* k, const double* m,              \
+                               const double* sigma, double* lx, double* d, double* adiag,        \
+                               double* sqrt_d, double* y) {                                      \
+    factorize_body(s, k, m, sigma, lx, d, adiag, sqrt_d, y);                                     \
+  }                                                                                              \
+  ATTR void forward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                   \
+    forward_body(s, lx, y);                                                                      \
+  }                                                                                              \
+  ATTR void backward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                  \
+    backward_body(s, lx, y);                                                                     \
+  }                                                                                              \
+  ATTR void divide_##SUFFIX(int n, const double* d, double* y) { divide_body(n, d, y); }         \
+  ATTR void gather_##SUFFIX(int n, const int* perm, const double* b, double* y) {                \
+    gather_body(n, perm, b, y);                                                                  \
+  }                                                                                              \
+  ATTR void scatter_##SUFFIX(int n, const int* perm, const double* y, double* x) {               \
+    scatter_body(n, perm, y, x);                                                                 \
+  }                                                                                              \
+  ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* values,       \
+                          const double* x, double* y) {                                          \
+    symv_body(n, outer, inner, values, x, y);                                                    \
+  }                                                                                              \
+  ATTR void dot_##SUFFIX(int n, const double* a, const double* b, double* out) {                 \
+    dot_body(n, a, b, out);                                                                      \
+  }                                                                                              \
+  ATTR void axpy_##SUFFIX(int n, const double* alpha, const double* x, double* y) {              \
+    axpy_body(n, alpha, x, y);                                                                   \
+  }                                                                                              \
+  ATTR void orthogonalize_##SUFFIX(int n, int cols, const double* V, double* w, double* h) {     \
+    orthogonalize_body(n, cols, V, w, h);                                                        \
+  }                                                                                              \
+  constexpr Kernels kernels_##SUFFIX{#SUFFIX,           factorize_##SUFFIX,    forward_##SUFFIX, \
+                                     backward_##SUFFIX, divide_##SUFFIX,       gather_##SUFFIX,  \
+                                     scatter_##SUFFIX,  symv_##SUFFIX,         dot_##SUFFIX,     \
+                                     axpy_##SUFFIX,     orthogonalize_##SUFFIX};
+
+#if defined(__clang__)
+#define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq"), min_vector_width(512)))
+#else
+#define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq,prefer-vector-width=512")))
+#endif
+STIFFMAP_BATCH_KERNELS(STIFFMAP_AVX512, avx512)
+#undef STIFFMAP_AVX512
+STIFFMAP_BATCH_KERNELS(__attribute__((target("avx2"))), avx2)
+STIFFMAP_BATCH_KERNELS(, generic)
+#undef STIFFMAP_BATCH_KERNELS
+
+bool supported(std::string_view isa) {
+  if (isa == "generic") return true;
+  __builtin_cpu_init();
+  if (isa == "avx2") return __builtin_cpu_supports("avx2");
+  if (isa == "avx512")
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+  return false;
+}
+
+const Kernels* by_name(std::string_view isa) {
+  if (!supported(isa)) return nullptr;
+  if (isa == "avx512") return &kernels_avx512;
+  if (isa == "avx2") return &kernels_avx2;
+  return &kernels_generic;
+}
+
+const Kernels* choose() {
+  const Kernels* best = by_name("avx512");
+  if (!best) best = by_name("avx2");
+  if (!best) best = &kernels_generic;
+  if (const char* env = std::getenv("STIFFMAP_SIMD")) {
+    const std::string_view want(env);
+    // Only downwards: avx512 is never forced on a machine with avx2 only.
+    if (want == "generic") best = &kernels_generic;
+    if (want == "avx2" && best == &kernels_avx512) best = &kernels_avx2;
+  }
+  return best;
+}
+
+std::atomic<const Kernels*>& active() {
+  static std::atomic<const Kernels*> k{choose()};
+  return k;
+}
+
+}  // namespace
+
+const Kernels& kernels() { return *active().load(std::memory_order_relaxed); }
+
+}  // namespace batch_detail
+
+using batch_detail::Buffer;
+using batch_detail::kernels;
+using batch_detail::Schedule;
+
+const char* batch_isa() { return kernels().name; }
+
+bool set_batch_isa(const char* isa) {
+  const batch_detail::Kernels* k = isa ? batch_detail::by_name(isa) : nullptr;
+  if (!k) return false;
+  batch_detail::active().store(k, std::memory_order_relaxed);
+  return true;
+}
+
+namespace {
+
+// The ordering and symbolic analysis of fem::SturmCount: Eigen's CHOLMOD wrapper, simplicial
+// L D L^T, default Common (the ordering does not depend on LL^T / LDL^T: fem::Cholesky's P).
+class Analysis : public Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower> {
+ public:
+  Analysis() {
+    cholmod().print = 0;
+    setMode(Eigen::CholmodLDLt);
+    cholmod().final_ll = 0;
+  }
+  const cholmod_factor* L() const { return m_cholmodFactor; }
+};
+
+bool same_pattern(const Schedule& s, const SparseMatrix& A) {
+  return A.rows() == s.n && A.cols() == s.n && A.isCompressed() &&
+         std::equal(s.outer.begin(), s.outer.end(), A.outerIndexPtr()) &&
+         static_cast<Eigen::Index>(s.inner.size()) == A.nonZeros() &&
+         std::equal(s.inner.begin(), s.inner.end(), A.innerIndexPtr());
+}
+
+bool build_schedule(const SparseMatrix& A, Schedule& s) {
+  const int n = static_cast<int>(A.rows());
+  if (n == 0 || A.cols() != n || !A.isCompressed()) return false;
+  Analysis an;
+  an.analyzePattern(A);
+  if (an.info() != Eigen::Success || !an.L()) return false;
+  const cholmod_factor* F = an.L();
+  if (F->n != static_cast<std::size_t>(n) || F->itype != CHOLMOD_INT || !F->ColCount) return false;
+  s.n = n;
+  s.outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + n + 1);
+  s.inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+  s.perm.resize(n);
+  s.pinv.resize(n);
+  const int* perm = static_cast<const int*>(F->Perm);
+  for (int k = 0; k < n; ++k) s.perm[k] = perm ? perm[k] : k;
+  for (int k = 0; k < n; ++k) s.pinv[s.perm[k]] = k;
+
+  // Upper triangle of C = P A P^T by columns, from the lower triangle of A.
+  struct Entry {
+    int row, col, src;
+  };
+  std::vector<Entry> entries;
+  s.diag_src.assign(n, -1);
+  for (int c = 0; c < n; ++c)
+    for (int p = s.outer[c]; p < s.outer[c + 1]; ++p) {
+      const int r = s.inner[p];
+      if (r < c) continue;
+      const int pr = s.pinv[r], pc = s.pinv[c];
+      entries.push_back({std::min(pr, pc), std::max(pr, pc), p});
+      if (r == c) s.diag_src[pr] = p;
+    }
+  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+    return a.col != b.col ? a.col < b.col : a.row < b.row;
+  });
+  s.a_beg.assign(n + 1, 0);
+  s.a_row.resize(entries.size());
+  s.a_src.resize(entries.size());
+  for (std::size_t t = 0; t < entries.size(); ++t) {
+    ++s.a_beg[entries[t].col + 1];
+    s.a_row[t] = entries[t].row;
+    s.a_src[t] = entries[t].src;
+  }
+  for (int k = 0; k < n; ++k) s.a_beg[k + 1] += s.a_beg[k];
+
+  // CHOLMOD's elimination tree of C; the row patterns are its subtrees (Davis' ldl_symbolic).
+  std::vector<int> parent(n);
+  cholmod_sparse C{};
+  C.nrow = C.ncol = static_cast<std::size_t>(n);
+  C.nzmax = entries.size();
+  C.p = s.a_beg.data();
+  C.i = s.a_row.data();
+  C.stype = 1;
+  C.itype = CHOLMOD_INT;
+  C.xtype = CHOLMOD_PATTERN;
+  C.dtype = CHOLMOD_DOUBLE;
+  C.sorted = 1;
+  C.packed = 1;
+  if (!cholmod_etree(&C, parent.data(), &an.cholmod())) return false;
+
+  std::vector<int> flag(n, -1), count(n, 0);
+  std::vector<int> row;
+  s.r_beg.assign(n + 1, 0);
+  s.r_col.clear();
+  for (int k = 0; k < n; ++k) {
+    flag[k] = k;
+    row.clear();
+    for (int t = s.a_beg[k]; t < s.a_beg[k + 1]; ++t)
+      for (int i = s.a_row[t]; flag[i] != k; i = parent[i]) {
+        if (i < 0 || i >= k) return false;
+        flag[i] = k;
+        row.push_back(i);
+      }
+    std::sort(row.begin(), row.end());
+    for (int i : row) ++count[i];
+    s.r_col.insert(s.r_col.end(), row.begin(), row.end());
+    s.r_beg[k + 1] = static_cast<int>(s.r_col.size());
+  }
+  const int* colcount = static_cast<const int*>(F->ColCount);
+  for (int j = 0; j < n; ++j)
+    if (count[j] + 1 != colcount[j]) return false;  // not CHOLMOD's L
+  s.l_beg.assign(n + 1, 0);
+  for (int j = 0; j < n; ++j) s.l_beg[j + 1] = s.l_beg[j] + count[j];
+  s.l_row.resize(s.l_beg[n]);
+  s.r_pos.resize(s.r_col.size());
+  std::vector<int> next(s.l_beg.begin(), s.l_beg.end() - 1);
+  for (int k = 0; k < n; ++k)
+    for (int e = s.r_beg[k]; e < s.r_beg[k + 1]; ++e) {
+      const int p = next[s.r_col[e]]++;
+      s.l_row[p] = k;
+      s.r_pos[e] = p;
+    }
+  return true;
+}
+
+}  // namespace
+
+struct BatchLdlt::Impl {
+  std::shared_ptr<const Schedule> s;
+  Buffer lx, d, adiag, sqrt_d;
+  Buffer lx2, d2, adiag2, sqrt_d2;  // a factorization of some lanes only, before the blend
+  Buffer y;                         // zero between calls
+  mutable Buffer work;
+  PerLane<double> sigma{};
+  bool factorized = false;
+
+  void allocate() {
+    const std::size_t n = static_cast<std::size_t>(s->n) * kLanes;
+    const std::size_t nl = s->l_row.size() * kLanes;
+    for (Buffer* b : {&lx, &lx2}) b->assign(nl, 0.0);
+    for (Buffer* b : {&d, &adiag, &sqrt_d, &d2, &adiag2, &sqrt_d2, &y, &work}) b->assign(n, 0.0);
+    factorized = false;
+  }
+};
+
+BatchLdlt::BatchLdlt() : impl_(std::make_unique<Impl>()) {}
+BatchLdlt::~BatchLdlt() = default;
+BatchLdlt::BatchLdlt(BatchLdlt&&) noexcept = default;
+BatchLdlt& BatchLdlt::operator=(BatchLdlt&&) noexcept = default;
+BatchLdlt::BatchLdlt(const BatchLdlt& o)
+    : impl_(std::make_unique<Impl>(o.impl_ ? *o.impl_ : Impl{})) {}
+
+bool BatchLdlt::analyze(const SparseMatrix& pattern) {
+  if (!impl_) impl_ = std::make_unique<Impl>();
+  if (impl_->s && same_pattern(*impl_->s, pattern)) return true;
+  auto s = std::make_shared<Schedule>();
+  impl_->s.reset();
+  if (!build_schedule(pattern, *s)) return false;
+  impl_->s = std::move(s);
+  impl_->allocate();
+  return true;
+}
+
+bool BatchLdlt::analyzed() const { return impl_ && impl_->s; }
+int BatchLdlt::size() const { return analyzed() ? impl_->s->n : 0; }
+long BatchLdlt::factor_nonzeros() const {
+  return analyzed() ? static_cast<long>(impl_->s->l_row.size()) + impl_->s->n : 0;
+}
+
+void BatchLdlt::factorize(const double* k, const double* m, const double* sigma, LaneMask lanes) {
+  if (!analyzed() || !(lanes & kAllLanes)) return;
+  Impl& d = *impl_;
+  const Schedule& s = *d.s;
+  const auto& kern = kernels();
+  for (int l = 0; l < kLanes; ++l)
+    if (lanes >> l & 1) d.sigma[l] = (m && sigma) ? sigma[l] : 0.0;
+  if ((lanes & kAllLanes) == kAllLanes) {
+    kern.factorize(s, k, m, sigma, d.lx.data(), d.d.data(), d.adiag.data(), d.sqrt_d.data(),
+                   d.y.data());
+  } else {
+    kern.factorize(s, k, m, sigma, d.lx2.data(), d.d2.data(), d.adiag2.data(), d.sqrt_d2.data(),
+                   d.y.data());
+    auto blend = [&](const Buffer& from, Buffer& to) {
+      for (std::size_t i = 0; i < to.size(); i += kLanes)
+        for (int l = 0; l < kLanes; ++l)
+          if (lanes >> l & 1) to[i + l] = from[i + l];
+    };
+    blend(d.lx2, d.lx);
+    blend(d.d2, d.d);
+    blend(d.adiag2, d.adiag);
+    blend(d.sqrt_d2, d.sqrt_d);
+  }
+  d.factorized = true;
+}
+
+PerLane<int> BatchLdlt::negative_pivots() const {
+  PerLane<int> out;
+  out.fill(-1);
+  if (!analyzed() || !impl_->factorized) return out;
+  const Buffer& dv = impl_->d;
+  for (int l = 0; l < kLanes; ++l) {
+    int neg = 0;
+    for (int j = 0; j < impl_->s->n && neg >= 0; ++j) {
+      const double dj = dv[static_cast<std::size_t>(j) * kLanes + l];
+      if (!std::isfinite(dj) || dj == 0.0)
+        neg = -1;
+      else
+        neg += dj < 0.0;
+    }
+    out[l] = neg;
+  }
+  return out;
+}
+
+PerLane<double> BatchLdlt::min_pivot_ratio() const {
+  PerLane<double> out;
+  out.fill(-INFINITY);
+  if (!analyzed() || !impl_->factorized) return out;
+  for (int l = 0; l < kLanes; ++l) {
+    double r_min = INFINITY;
+    for (int j = 0; j < impl_->s->n; ++j) {
+      const std::size_t i = static_cast<std::size_t>(j) * kLanes + l;
+      const double dj = impl_->d[i], ajj = impl_->adiag[i];
+      const double r = (ajj > 0.0 && std::isfinite(dj)) ? dj / ajj : -INFINITY;
+      r_min = std::min(r_min, r);
+    }
+    out[l] = r_min;
+  }
+  return out;
+}
+
+void BatchLdlt::solve(const double* b, double* x) const {
+  const Impl& d = *impl_;
+  const Schedule& s = *d.s;
+  const auto& kern = kernels();
+  double* w = d.work.data();
+  kern.gather(s.n, s.perm.data(), b, w);
+  kern.forward(s, d.lx.data(), w);
+  kern.divide(s.n, d.d.data(), w);
+  kern.backward(s, d.lx.data(), w);
+  kern.scatter(s.n, s.perm.data(), w, x);
+}
+
+void BatchLdlt::half_solve(const double* b, double* y) const {
+  const Impl& d = *impl_;
+  const Schedule& s = *d.s;
+  const auto& kern = kernels();
+  double* w = d.work.data();
+  kern.gather(s.n, s.perm.data(), b, w);
+  kern.forward(s, d.lx.data(), w);
+  kern.divide(s.n, d.sqrt_d.data(), w);
+  std::copy(w, w + static_cast<std::size_t>(s.n) * kLanes, y);
+}
+
+void BatchLdlt::half_solve_t(const double* y, double* x) const {
+  const Impl& d = *impl_;
+  const Schedule& s = *d.s;
+  const auto& kern = kernels();
+  double* w = d.work.data();
+  std::copy(y, y + static_cast<std::size_t>(s.n) * kLanes, w);
+  kern.divide(s.n, d.sqrt_d.data(), w);
+  kern.backward(s, d.lx.data(), w);
+  kern.scatter(s.n, s.perm.data(), w, x);
+}
+
+const int* BatchLdlt::permutation() const { return analyzed() ? impl_->s->perm.data() : nullptr; }
+const PerLane<double>& BatchLdlt::shifts() const { return impl_->sigma; }
+
+void batch_symv(const SparseMatrix& pattern, const double* values, const double* x, double* y,
+                int cols) {
+  const int n = static_cast<int>(pattern.rows());
+  const auto& kern = kernels();
+  const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
+  for (int c = 0; c < cols; ++c)
+    kern.symv(n, pattern.outerIndexPtr(), pattern.innerIndexPtr(), values, x + c * stride,
+              y + c * stride);
+}
+
+}  // namespace stiffmap::fem
