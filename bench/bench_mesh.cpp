@@ -122,7 +122,7 @@ void BM_VariantBatch(benchmark::State& state) {
   state.SetLabel(variant == mesh::Variant::Passive ? "passive" : "no_passive");
 }
 BENCHMARK(BM_VariantBatch)
-    ->ArgsProduct({{0, 1}, {8, 16}, {0, 1}})
+    ->ArgsProduct({{0, 1}, {2, 4, 8, 16}, {0, 1}})
     ->ArgNames({"variant", "elements", "auto"})
     ->Unit(benchmark::kMicrosecond);
 
@@ -150,7 +150,7 @@ void BM_VariantOne(benchmark::State& state) {
   state.SetLabel(variant == mesh::Variant::Passive ? "passive" : "no_passive");
 }
 BENCHMARK(BM_VariantOne)
-    ->ArgsProduct({{0, 1}, {8, 16}, {0, 1}})
+    ->ArgsProduct({{0, 1}, {2, 4, 8, 16}, {0, 1}})
     ->ArgNames({"variant", "elements", "auto"})
     ->Unit(benchmark::kMicrosecond);
 

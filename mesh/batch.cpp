@@ -41,7 +41,7 @@ bool batched(const Model& model) {
 
 struct BatchData::Work {
   fem::BatchLdlt factor, sturm;
-  std::vector<double> k, m, f, q, mx, sigma;
+  std::vector<double> k, m, f, q, x, mx, sigma;
   fem::BatchModes modes;
   fem::PerLane<fem::Certificate> certificates;
   Eigen::MatrixXd fr, qr, uf, ku, rr, full, mxl;
@@ -202,6 +202,20 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
       if (has(lanes, i) && w.certificates[i].status == fem::Certification::CountMismatch)
         lanes &= ~(fem::LaneMask{1} << i);
   }
+  // M_r times every lane's modes at once, for the Rayleigh quotients.
+  int kmax = 0;
+  for (int i = 0; i < count; ++i)
+    if (has(lanes, i)) kmax = std::max(kmax, static_cast<int>(w.modes.shapes[i].cols()));
+  if (refine && kmax > 0) {
+    w.x.assign(static_cast<std::size_t>(n) * kmax * W, 0.0);
+    w.mx.resize(w.x.size());
+    for (int i = 0; i < count; ++i) {
+      if (!has(lanes, i)) continue;
+      const Eigen::MatrixXd& x = w.modes.shapes[i];
+      for (int c = 0; c < x.cols(); ++c) scatter(x.col(c).data(), n, c, i, w.x.data());
+    }
+    fem::batch_symv(P, w.m.data(), w.x.data(), w.mx.data(), kmax);
+  }
   for (int i = 0; i < count; ++i) {
     if (!has(lanes, i)) continue;
     Mesh& m = mesh_of(i);
@@ -213,16 +227,22 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
     modes.operations = w.modes.operations[i];
     modes.restarts = 0;
     modes.fallback = false;
-    for (Eigen::Index j = 0; j < modes.shapes.cols(); ++j) {
+    const int k = static_cast<int>(modes.shapes.cols());
+    if (refine) {
+      w.mxl.resize(n, k);
+      for (int c = 0; c < k; ++c) gather(w.mx.data(), n, c, i, w.mxl.col(c).data());
+    }
+    // EigenSolver's sign convention: the largest component positive.
+    for (int j = 0; j < k; ++j) {
       Eigen::Index r = 0;
       modes.shapes.col(j).cwiseAbs().maxCoeff(&r);
-      if (modes.shapes(r, j) < 0.0) modes.shapes.col(j) *= -1.0;
+      if (modes.shapes(r, j) < 0.0) {
+        modes.shapes.col(j) *= -1.0;
+        if (refine) w.mxl.col(j) *= -1.0;
+      }
     }
     modes.certificate = model.options.certify ? w.certificates[i] : fem::Certificate{};
-    if (refine) {
-      w.mxl.noalias() = m.system().Mr() * modes.shapes;
-      fem::rayleigh_quotients(m.system(), w.mxl, w.full, modes);
-    }
+    if (refine) fem::rayleigh_quotients(m.system(), w.mxl, w.full, modes);
     res.certificate = modes.certificate;
     res.certificate.static_residual = static_residual[i];
     if (res.certificate.certified() && static_residual[i] > fem::kStaticResidualBound)

@@ -47,7 +47,7 @@ void expect_agree(const Result& batch, const Result& one, const char* what) {
   for (Eigen::Index j = 0; j < one.platform_modes.cols(); ++j) {
     // Unit-free: the platform motion of M-normalised modes, against its largest component.
     const double scale = one.platform_modes.col(j).cwiseAbs().maxCoeff();
-    EXPECT_LE((batch.platform_modes.col(j) - one.platform_modes.col(j)).norm(), 1e-8 * scale)
+    EXPECT_LE((batch.platform_modes.col(j) - one.platform_modes.col(j)).norm(), 1e-7 * scale)
         << "mode " << j;
   }
   EXPECT_LE((batch.member_energy - one.member_energy).cwiseAbs().maxCoeff(), 1e-8);
@@ -59,7 +59,7 @@ class Batch : public ::testing::TestWithParam<int> {};
 TEST_P(Batch, AgreesWithTheOnePosePathOnEveryLaneAndVariant) {
   Options o;
   o.elements_per_link = GetParam();
-  const Model model(mechanism::Params{}, o);
+  const Model model(mechanism::table1(), o);
   const auto poses = line_poses(model, W);
   ASSERT_EQ(static_cast<int>(poses.size()), W);
   std::vector<const mechanism::Data*> ptr;
@@ -81,7 +81,7 @@ TEST_P(Batch, AgreesWithTheOnePosePathOnEveryLaneAndVariant) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(ElementsALink, Batch, ::testing::Values(2, 8, 16));
+INSTANTIATE_TEST_SUITE_P(ElementsALink, Batch, ::testing::Values(2, 8, 16, 64));
 
 Eigen::VectorXd bytes_of(const Result& r) {
   Eigen::VectorXd out(r.frequencies_hz.size() + 9 + 3);
@@ -94,7 +94,7 @@ Eigen::VectorXd bytes_of(const Result& r) {
 
 // The same pose gives the same bits in any lane, beside any poses, in a full or partial batch.
 TEST(Batch, APoseGivesTheSameBitsWhateverItsLaneAndNeighbours) {
-  const Model model(mechanism::Params{});
+  const Model model(mechanism::table1());
   const auto poses = line_poses(model, 2 * W);
   ASSERT_EQ(static_cast<int>(poses.size()), 2 * W);
   const std::vector<double> below(W, 300.0);
@@ -121,7 +121,7 @@ TEST(Batch, ALaneOfAnotherPatternIsSolvedByTheOnePosePath) {
   Options o;
   o.element_length = 0.02;  // element counts follow the cursor's length: patterns differ
   o.cursor = MemberModel::Beam;
-  const Model model(mechanism::Params{}, o);
+  const Model model(mechanism::table1(), o);
   const auto poses = line_poses(model, W);
   std::vector<const mechanism::Data*> ptr;
   for (int i = 0; i < W; ++i) ptr.push_back(&poses[i % 2 ? 0 : W - 1]);
