@@ -96,6 +96,9 @@ struct Evaluator::Impl {
   bool has_quarter;
   mesh::Model fe_quarter;  // n/4 elements a link, for the observed order of that error
   mesh::BatchData fe_quarter_data;
+  // The FE lane of each pose of the last record_batch (-1: not solved); after record(), none.
+  std::array<int, kBatch> fe_lane{};
+  int batch_count = 0;
 
   bool same_reading() const {
     return settings.lumped.passive_inertia == lumped::PassiveInertia::Consistent;
@@ -209,6 +212,7 @@ bool Evaluator::batched() const { return impl_->selection.fe_batch && mesh::batc
 PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
   Impl& m = *impl_;
   PoseRecord out;
+  m.batch_count = 0;
   if (!m.begin(x_mm, y_mm, 0, out) || !m.selection.fe) return out;
   const mechanism::Data& md = m.mech[0];
   mesh::Data& fe = m.fe_data.lanes[0];
@@ -239,10 +243,13 @@ void Evaluator::record_batch(const double* x_mm, double y_mm, int count, PoseRec
   count = std::clamp(count, 0, kBatch);
   std::array<int, kBatch> slot{};  // slot[j]: the pose in FE lane j
   int reachable = 0;
+  m.fe_lane.fill(-1);
+  m.batch_count = count;
   for (int i = 0; i < count; ++i)
     if (m.begin(x_mm[i], y_mm, i, out[i])) slot[reachable++] = i;
   if (!m.selection.fe || reachable == 0) return;
   if (!batched()) {
+    m.batch_count = 0;  // lane 0 holds the last pose solved
     for (int j = 0; j < reachable; ++j) {
       const int i = slot[j];
       for (const Variant mv : kVariants) {
@@ -276,6 +283,7 @@ void Evaluator::record_batch(const double* x_mm, double y_mm, int count, PoseRec
       below[j] = m.below_hz(slot[j], mv);
     }
     mesh::evaluate_batch(m.fe, m.fe_data, poses.data(), reachable, mv, below.data());
+    for (int j = 0; j < reachable; ++j) m.fe_lane[slot[j]] = j;
     // The poses whose FE solved are solved again on the half and quarter meshes.
     std::array<int, kBatch> lane{};
     int solved = 0;
@@ -306,9 +314,16 @@ const mesh::Mesh* Evaluator::fe_mesh(Variant v) const {
   return mesh.built() ? &mesh : nullptr;
 }
 
-Evaluator::FeShape Evaluator::fe_shape(Variant v) const {
+Evaluator::FeShape Evaluator::fe_shape(Variant v, int slot) const {
   FeShape s;
-  const auto& mesh = impl_->fe_data.lanes[0].mesh(v);
+  const Impl& m = *impl_;
+  int lane = 0;
+  if (m.batch_count > 0) {
+    if (slot < 0 || slot >= m.batch_count) slot = m.batch_count - 1;
+    lane = m.fe_lane[static_cast<std::size_t>(slot)];
+    if (lane < 0) return s;
+  }
+  const auto& mesh = m.fe_data.lanes[static_cast<std::size_t>(lane)].mesh(v);
   if (!mesh.built()) return s;
   for (const auto& n : mesh.fem_model().nodes()) s.nodes.emplace_back(n.x, n.y);
   for (const auto& b : mesh.fem_model().beams()) s.elements.emplace_back(b.n1, b.n2);

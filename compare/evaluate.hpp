@@ -144,7 +144,8 @@ class Evaluator {
     std::vector<std::pair<int, int>> elements;
     Eigen::MatrixXd modes;  // (3 * nodes) x k: u_x, u_y, r_z of every node
   };
-  FeShape fe_shape(Variant v) const;
+  // After record_batch(), `slot` names the pose of the batch (-1: the last one).
+  FeShape fe_shape(Variant v, int slot = -1) const;
 
   // After record(): the FE mesh of a variant and its solutions at every node (unit load cases,
   // mode shapes), for exporting them whole; nullptr when the FE did not build one.

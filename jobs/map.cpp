@@ -446,7 +446,8 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
             [&](std::size_t ix) {
               l.timing[ix] = compare::timing_of(l.poses[ix]);
               if (iy * nx + ix == map.centre() && o.selection.fe && o.selection.passive)
-                l.centre_shape = w.evaluator.fe_shape(compare::Variant::Passive);
+                l.centre_shape = w.evaluator.fe_shape(
+                    compare::Variant::Passive, static_cast<int>(ix % compare::Evaluator::kBatch));
               step.stepped();
             });
         if (!whole) {

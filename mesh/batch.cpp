@@ -63,6 +63,7 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
   const auto result_of = [&](int i) -> Result& { return data.lanes[i].result(v); };
   const auto one_pose = [&](int i) {
     data.one_pose |= fem::LaneMask{1} << i;
+    mesh_of(i).clear_warm_start();  // cold, as the batch: nothing depends on the lane's past
     (void)solve_prepared<N>(model, mesh_of(i), result_of(i), below_hz[i]);
   };
 
@@ -70,7 +71,8 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
   fem::LaneMask lanes = 0;
   for (int i = 0; i < count; ++i)
     if (same_pattern(mesh_of(i).system().Kr(), P)) lanes |= fem::LaneMask{1} << i;
-  if (std::popcount(lanes) < 2 || !w.factor.analyze(P)) lanes = 0;
+  // A batch of one pose runs batched too: a pose's numbers must not depend on its block.
+  if (!w.factor.analyze(P)) lanes = 0;
   for (int i = 0; i < count; ++i)
     if (!has(lanes, i)) one_pose(i);
   if (!lanes) return;

@@ -88,7 +88,10 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
       previous = PoseRecord{};
       continue;
     }
-    PoseRecord p = ev.record(x, y);
+    // The map solves its FE in batches, every pose cold and independent of its batch: the pose
+    // alone in a batch gives the same bits.
+    PoseRecord p;
+    ev.record_batch(&x, y, 1, &p);
     // Whether the lowest mode changed is a property of the grid line: followed from the
     // previous pose as the map does.
     if (!first_of_line) compare::track_lowest_mode(previous, p);
@@ -99,12 +102,7 @@ TEST(Map, RowsAgreeWithSinglePoseEvaluation) {
       if (std::isnan(b)) {
         EXPECT_TRUE(std::isnan(a)) << expected.columns[c];
       } else {
-        // The map warm-starts its eigen solves along a grid line, this evaluation starts cold:
-        // both converge to the solver's tolerance. Mode shares and MACs are fractions of 1.
-        const bool fraction = expected.columns[c].find("share") != std::string::npos ||
-                              expected.columns[c].find("mac") != std::string::npos;
-        EXPECT_NEAR(a, b, fraction ? 1e-6 : 1e-9 * std::abs(b))
-            << expected.columns[c] << " at " << x << ", " << y;
+        EXPECT_EQ(a, b) << expected.columns[c] << " at " << x << ", " << y;
       }
     }
     EXPECT_NEAR(r.map.number(k, dy), p.at(ModelKind::Lumped, Variant::Passive).deflection(1), 0);
@@ -222,6 +220,20 @@ TEST(Map, ComputedInMemoryEqualsTheWrittenFile) {
 TEST(Map, ComputeMapStopsWhenAsked) {
   const Config config = Config::defaults();
   const MapOptions o = small(scratch("memory_stop"));
+  const MapResult m = compute_map(settings(config), o.selection, o.grid, 1,
+                                  [](std::size_t done) { return done >= 10; });
+  EXPECT_FALSE(m.complete());
+  // 8 poses a line, one batch of the FE (Evaluator::kBatch): a stop is seen between batches, so
+  // the second line, begun at 8 poses, is finished, and the third is not begun.
+  EXPECT_EQ(m.line_done[0], 1);
+  EXPECT_EQ(m.line_done[1], 1);
+  EXPECT_EQ(m.line_done[2], 0);
+}
+
+TEST(Map, ComputeMapStopsWithinALineWithoutBatches) {
+  const Config config = Config::defaults();
+  MapOptions o = small(scratch("memory_stop_one"));
+  o.selection.fe_batch = false;
   const MapResult m = compute_map(settings(config), o.selection, o.grid, 1,
                                   [](std::size_t done) { return done >= 10; });
   EXPECT_FALSE(m.complete());
