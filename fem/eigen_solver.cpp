@@ -412,6 +412,7 @@ void rayleigh_quotients(const System& system, const Eigen::MatrixXd& mx, Eigen::
     for (int i = j; i > 0 && modes.eigenvalues[i] < modes.eigenvalues[i - 1]; --i) {
       std::swap(modes.eigenvalues[i], modes.eigenvalues[i - 1]);
       modes.shapes.col(i).swap(modes.shapes.col(i - 1));
+      full.col(i).swap(full.col(i - 1));
     }
 }
 

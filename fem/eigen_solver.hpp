@@ -106,7 +106,7 @@ class EigenSolver {
 
 // EigenSolver::solve(System&)'s refinement: each eigenvalue replaced by the Rayleigh quotient of
 // its mode, x^T K x (System::strain_energy) / x^T M_r x with mx = M_r * modes.shapes, then
-// re-sorted; `full` is workspace.
+// re-sorted; `full` becomes the modes at every full DOF (System::expand), in their new order.
 void rayleigh_quotients(const System& system, const Eigen::MatrixXd& mx, Eigen::MatrixXd& full,
                         Modes& modes);
 

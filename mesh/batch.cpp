@@ -40,8 +40,9 @@ bool batched(const Model& model) {
 }
 
 struct BatchData::Work {
-  fem::BatchLdlt factor, sturm;
-  std::vector<double> k, m, f, q, x, mx, sigma;
+  // One pair a variant: their patterns differ, and each keeps its symbolic analysis.
+  std::array<fem::BatchLdlt, 2> factors, sturms;
+  std::vector<double> k, m, f, f0, q, x, mx, sigma;
   fem::BatchModes modes;
   fem::PerLane<fem::Certificate> certificates;
   Eigen::MatrixXd fr, qr, uf, ku, rr, full, mxl;
@@ -67,12 +68,14 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
     (void)solve_prepared<N>(model, mesh_of(i), result_of(i), below_hz[i]);
   };
 
+  fem::BatchLdlt& factor = w.factors[static_cast<std::size_t>(v)];
+  fem::BatchLdlt& sturm = w.sturms[static_cast<std::size_t>(v)];
   const fem::SparseMatrix& P = mesh_of(0).system().Kr();
   fem::LaneMask lanes = 0;
   for (int i = 0; i < count; ++i)
     if (same_pattern(mesh_of(i).system().Kr(), P)) lanes |= fem::LaneMask{1} << i;
   // A batch of one pose runs batched too: a pose's numbers must not depend on its block.
-  if (!w.factor.analyze(P)) lanes = 0;
+  if (!factor.analyze(P)) lanes = 0;
   for (int i = 0; i < count; ++i)
     if (!has(lanes, i)) one_pose(i);
   if (!lanes) return;
@@ -95,8 +98,8 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
       w.m[j * W + i] = mv[j];
     }
   }
-  w.factor.factorize(w.k.data(), nullptr, nullptr);
-  const fem::PerLane<double> ratio = w.factor.min_pivot_ratio();
+  factor.factorize(w.k.data(), nullptr, nullptr);
+  const fem::PerLane<double> ratio = factor.min_pivot_ratio();
   const double pivot_tolerance = fem::CholeskyOptions{}.pivot_tolerance;
   for (int i = 0; i < count; ++i)
     if (has(lanes, i) && !(ratio[i] > pivot_tolerance)) lanes &= ~(fem::LaneMask{1} << i);
@@ -115,9 +118,10 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
     m.system().reduce(m.F_, w.fr);
     for (int c = 0; c < N; ++c) scatter(w.fr.col(c).data(), n, c, i, w.f.data());
   }
+  w.f0 = w.f;
   for (int c = 0; c < N; ++c)
-    w.factor.solve(w.f.data() + static_cast<std::size_t>(c) * n * W,
-                   w.q.data() + static_cast<std::size_t>(c) * n * W);
+    factor.solve(w.f.data() + static_cast<std::size_t>(c) * n * W,
+                 w.q.data() + static_cast<std::size_t>(c) * n * W);
   if (refine) {
     for (int i = 0; i < count; ++i) {
       if (!has(lanes, i)) continue;
@@ -132,8 +136,8 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
       for (int c = 0; c < N; ++c) scatter(w.rr.col(c).data(), n, c, i, w.f.data());
     }
     for (int c = 0; c < N; ++c)
-      w.factor.solve(w.f.data() + static_cast<std::size_t>(c) * n * W,
-                     w.f.data() + static_cast<std::size_t>(c) * n * W);
+      factor.solve(w.f.data() + static_cast<std::size_t>(c) * n * W,
+                   w.f.data() + static_cast<std::size_t>(c) * n * W);
   }
   fem::PerLane<double> static_residual{};
   for (int i = 0; i < count; ++i) {
@@ -150,7 +154,7 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
     sys.expand(w.qr, m.U_);
     if (model.options.certify) {
       // StaticSolver::relative_residual of this solution.
-      sys.reduce(m.F_, w.fr);
+      for (int c = 0; c < N; ++c) gather(w.f0.data(), n, c, i, w.fr.col(c).data());
       w.ku.resize(sys.num_full(), N);
       sys.stiffness_product(m.U_, w.ku);
       sys.reduce(w.ku, w.rr);
@@ -169,7 +173,7 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
   fem::PerLane<int> below;
   below.fill(-2);
   w.sigma.assign(W, 0.0);
-  w.sturm.analyze(P);
+  sturm.analyze(P);
   fem::LaneMask counting = 0;
   for (int i = 0; i < count; ++i)
     if (has(lanes, i) && below_hz[i] > 0) counting |= fem::LaneMask{1} << i;
@@ -179,8 +183,8 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
       const double om = 2 * std::numbers::pi * below_hz[i];
       w.sigma[i] = om * om * (1 + 1e-9 * (1 << p));
     }
-    w.sturm.factorize(w.k.data(), w.m.data(), w.sigma.data(), counting);
-    const fem::PerLane<int> neg = w.sturm.negative_pivots();
+    sturm.factorize(w.k.data(), w.m.data(), w.sigma.data(), counting);
+    const fem::PerLane<int> neg = sturm.negative_pivots();
     for (int i = 0; i < count; ++i) {
       if (!has(counting, i)) continue;
       below[i] = neg[i];
@@ -194,12 +198,12 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
     if (below[i] != -2) res.modes_below = below[i];
     eo.num_modes[i] = mode_count(model, res, below[i]);
   }
-  fem::batch_lanczos(w.factor, P, w.m.data(), eo, w.modes);
+  fem::batch_lanczos(factor, P, w.m.data(), eo, w.modes);
   for (int i = 0; i < count; ++i)
     if (has(lanes, i) && !has(w.modes.converged, i)) lanes &= ~(fem::LaneMask{1} << i);
   if (model.options.certify) {
     fem::batch_certify(P, w.k.data(), w.m.data(), w.modes, lanes, fem::EigenOptions{}.sturm_margin,
-                       w.sturm, w.certificates);
+                       sturm, w.certificates);
     for (int i = 0; i < count; ++i)
       if (has(lanes, i) && w.certificates[i].status == fem::Certification::CountMismatch)
         lanes &= ~(fem::LaneMask{1} << i);
@@ -250,7 +254,7 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
     if (res.certificate.certified() && static_residual[i] > fem::kStaticResidualBound)
       res.certificate.status = fem::Certification::Residual;
     res.status = fem::Status::success();
-    (void)finish_modes<N>(m, res);
+    (void)finish_modes<N>(m, res, refine ? &w.full : nullptr);
   }
   const double eigen_s = seconds_since(t) / batch;
   for (int i = 0; i < count; ++i) {

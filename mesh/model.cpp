@@ -384,7 +384,7 @@ int Stages::mode_count(const Model& model, const Result& res, int below) {
 }
 
 template <int N>
-fem::Status Stages::finish_modes(Mesh& m, Result& res) {
+fem::Status Stages::finish_modes(Mesh& m, Result& res, Eigen::MatrixXd* expanded) {
   const int k = static_cast<int>(m.modes_.eigenvalues.size());
   for (int i = 0; i < k; ++i) {
     if (!(m.modes_.eigenvalues(i) > 0)) {
@@ -398,8 +398,12 @@ fem::Status Stages::finish_modes(Mesh& m, Result& res) {
   const fem::System& sys = *m.system_;
   const int dB = m.fem_.dof(m.node_B_, fem::Dof::Ux);
   m.warm_ = m.modes_.shapes;
-  m.modes_full_.resize(res.full_dofs, k);
-  sys.expand(m.modes_.shapes, m.modes_full_);
+  if (expanded && expanded->rows() == res.full_dofs && expanded->cols() == k) {
+    m.modes_full_.swap(*expanded);
+  } else {
+    m.modes_full_.resize(res.full_dofs, k);
+    sys.expand(m.modes_.shapes, m.modes_full_);
+  }
   res.platform_modes.setZero(3, k);
   res.platform_modes.topRows<N>() = m.modes_full_.block(dB, 0, N, k);
   res.frequencies_hz.resize(k);
@@ -462,8 +466,8 @@ template void Stages::prepare<2>(const Model&, Mesh&, Result&, const mechanism::
 template void Stages::prepare<3>(const Model&, Mesh&, Result&, const mechanism::Data&, Variant);
 template void Stages::read_statics<2>(const Model&, const Mesh&, const Eigen::MatrixXd&, Result&);
 template void Stages::read_statics<3>(const Model&, const Mesh&, const Eigen::MatrixXd&, Result&);
-template fem::Status Stages::finish_modes<2>(Mesh&, Result&);
-template fem::Status Stages::finish_modes<3>(Mesh&, Result&);
+template fem::Status Stages::finish_modes<2>(Mesh&, Result&, Eigen::MatrixXd*);
+template fem::Status Stages::finish_modes<3>(Mesh&, Result&, Eigen::MatrixXd*);
 template fem::Status Stages::solve_prepared<2>(const Model&, Mesh&, Result&, double);
 template fem::Status Stages::solve_prepared<3>(const Model&, Mesh&, Result&, double);
 

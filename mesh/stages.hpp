@@ -35,9 +35,10 @@ struct Stages {
   // pose's bound (-1: no bound, Options::modes).
   static int mode_count(const Model& model, const Result& res, int below);
   // After m.modes_ holds the solved (and refined) modes: their check, expansion, platform
-  // motion, frequencies and energy shares.
+  // motion, frequencies and energy shares. `expanded`: the modes at every full DOF already
+  // (taken, not copied), or null.
   template <int N>
-  static fem::Status finish_modes(Mesh& m, Result& res);
+  static fem::Status finish_modes(Mesh& m, Result& res, Eigen::MatrixXd* expanded = nullptr);
   // Everything after prepare(): statics, mode count, eigen solve, certificate, finish_modes.
   template <int N>
   static fem::Status solve_prepared(const Model& model, Mesh& m, Result& res, double below_hz);
