@@ -64,20 +64,12 @@ Reason inverse_kinematics(const Model& m, Data& d, const Pose& pose) {
   j.C8 = m.P8 + m.L8 * Vec2(d.cphi, d.sphi);
   d.cursor_length = (j.C6.x() - pose.x) * e.y() + (pose.y - j.C6.y()) * e.x();
 
-  d.link[1] = bar(j.O1, j.A1);
-  d.link[2] = bar(j.A1, j.B1);
-  d.link[3] = bar(j.O2, j.A2);
-  d.link[4] = bar(j.A2, j.B2);
-  d.link[5] = {j.B, pose.theta};
-  d.link[6] = {j.C6, 0.0};
-  d.link[7] = bar(j.P7, j.C7);
-  d.link[8] = bar(j.P8, j.C8);
-
   const Vec2 u1 = j.A1 - j.O1, u2 = j.B1 - j.A1, u3 = j.A2 - j.O2, u4 = j.B2 - j.A2;
   d.sin_right = std::abs(cross(u1, u2)) / (m.L1 * m.L2);
   d.sin_left = std::abs(cross(u3, u4)) / (m.L3 * m.L4);
   d.sin_distal = std::abs(cross(u2, u4)) / (m.L2 * m.L4);
-  d.sin_crank = std::min(std::abs(std::sin(psi)), std::abs(d.sphi));
+  d.spsi = std::sin(psi);
+  d.sin_crank = std::min(std::abs(d.spsi), std::abs(d.sphi));
 
   const auto on_branch = [](double q) { return q >= 0 && q <= std::numbers::pi / 2; };
   Reason r = Reason::Reachable;
@@ -108,6 +100,20 @@ Reason workspace_check(const Model& m, Data& d, const Pose& pose) {
     r = Reason::SingularCrank;
   d.reason = r;
   return r;
+}
+
+std::array<LinkState, 9> link_states(const Data& d) {
+  const Joints& j = d.joints;
+  std::array<LinkState, 9> link{};
+  link[1] = bar(j.O1, j.A1);
+  link[2] = bar(j.A1, j.B1);
+  link[3] = bar(j.O2, j.A2);
+  link[4] = bar(j.A2, j.B2);
+  link[5] = {j.B, d.pose.theta};
+  link[6] = {j.C6, 0.0};
+  link[7] = bar(j.P7, j.C7);
+  link[8] = bar(j.P8, j.C8);
+  return link;
 }
 
 Eigen::Vector3d closure_residuals(const Model& m, const Data& d) {

@@ -65,11 +65,10 @@ struct Data {
   double q1 = 0, q2 = 0;     // rad, actuated joints on the branch [0, pi/2]
   double phi = 0;            // rad, crank angle from x, in (theta, theta + pi)
   double cursor_length = 0;  // m, L_c from B to C6
-  // cos and sin of q1, q2, phi and theta as the inverse kinematics computed them (the lumped
-  // model reuses them: the same numbers, no second evaluation).
-  double c1 = 1, s1 = 0, c2 = 1, s2 = 0, cphi = 1, sphi = 0, cth = 1, sth = 0;
+  // cos and sin of q1, q2, phi and theta, and sin(phi - theta), as the inverse kinematics
+  // computed them (the lumped model reuses them: the same numbers, no second evaluation).
+  double c1 = 1, s1 = 0, c2 = 1, s2 = 0, cphi = 1, sphi = 0, cth = 1, sth = 0, spsi = 0;
   Joints joints;
-  std::array<LinkState, 9> link{};  // index 1..8
   // Singularity measures, |sin| of transmission angles (-).
   double sin_right = 0;   // link 1 vs link 2
   double sin_left = 0;    // link 3 vs link 4

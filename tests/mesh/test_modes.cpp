@@ -17,10 +17,11 @@ template <class R>
 Eigen::MatrixXd rigid_link_field(const Mesh& mesh, const mechanism::Data& md, const R& lum) {
   const fem::Model& f = mesh.fem_model();
   Eigen::MatrixXd V = Eigen::MatrixXd::Zero(f.num_dofs(), R::dof);
+  const auto links = mechanism::link_states(md);
   const auto set = [&](int node, int link) {
     const auto& C = lum.Cx[link];
     const Eigen::Vector2d r =
-        Eigen::Vector2d(f.nodes()[node].x, f.nodes()[node].y) - md.link[link].com;
+        Eigen::Vector2d(f.nodes()[node].x, f.nodes()[node].y) - links[link].com;
     V.row(3 * node + 0) = C.row(0) - r.y() * C.row(2);
     V.row(3 * node + 1) = C.row(1) + r.x() * C.row(2);
     V.row(3 * node + 2) = C.row(2);
