@@ -24,21 +24,28 @@ struct Result {
   static constexpr int dof = N;
   static constexpr int actuators = Q;
 
-  MatN Jx;                             // df/dx (Eq. 12), rows f1, f2[, f3]
-  Eigen::Matrix<double, N, Q> Jqext;   // -df/dq_ext (Eq. 11, 13-16)
-  Eigen::Matrix<double, N, Q> Jprime;  // J' = Jx^-1 Jqext (Eq. 4): dx = J' dq_ext
-  Eigen::Matrix<double, Q, 1> kq;      // diagonal of K_q (Eq. 19): N m/rad or N/m
-  MatN compliance;                     // K_x^-1 = J' K_q^-1 J'^T
-  MatN stiffness;                      // K_x (Eq. 7)
-  MatN J;                              // q_dot = J x_dot (Eq. 27), q = (q1, q2[, q3])
+  // Entries that are zero at every pose stay as constructed: evaluating writes the others.
+  MatN Jx = MatN::Zero();                                       // df/dx (Eq. 12), rows f1, f2[, f3]
+  Eigen::Matrix<double, N, Q> Jqext = decltype(Jqext)::Zero();  // -df/dq_ext (Eq. 11, 13-16)
+  Eigen::Matrix<double, N, Q> Jprime = decltype(Jprime)::Zero();  // J' = Jx^-1 Jqext (Eq. 4)
+  Eigen::Matrix<double, Q, 1> kq;  // diagonal of K_q (Eq. 19): N m/rad or N/m
+  MatN compliance;                 // K_x^-1 = J' K_q^-1 J'^T
+  MatN stiffness;                  // K_x (Eq. 7)
+  MatN J = MatN::Zero();           // q_dot = J x_dot (Eq. 27), q = (q1, q2[, q3])
   // Link i (1..8; 6-8 only with the passive chain, others zero): (v_x, v_y, omega_z) of its
   // centre of mass per unit pose rate (Eqs. 32-39 in the robust form of MODEL.md).
-  std::array<Eigen::Matrix<double, 3, N>, 9> Cx;
+  std::array<Eigen::Matrix<double, 3, N>, 9> Cx = zero_links();
   MatN Mx;              // Eq. 29
   VecN deflection;      // compliance * (the model's load)
   VecN frequencies_hz;  // ascending (Eq. 40)
   MatN modes;           // columns, M_x-normalised, in the order of frequencies_hz
-  Eigen::GeneralizedSelfAdjointEigenSolver<MatN> eig;
+
+ private:
+  static std::array<Eigen::Matrix<double, 3, N>, 9> zero_links() {
+    std::array<Eigen::Matrix<double, 3, N>, 9> c;
+    for (auto& m : c) m.setZero();
+    return c;
+  }
 };
 
 using PassiveResult = Result<3, 7>;
@@ -50,7 +57,8 @@ class Model {
 
   const mechanism::Model mech;
   const Options options;
-  const Eigen::Vector3d load;  // (F_x N, F_y N, M_z N m) at B, from Params
+  const Eigen::Vector3d load;             // (F_x N, F_y N, M_z N m) at B, from Params
+  const std::array<double, 6> inverse_k;  // 1 / mech.k
 };
 
 struct Data {
@@ -63,10 +71,16 @@ struct Data {
 // workspace_check() of the pose, then both variants when it is Reachable (otherwise the
 // results are left untouched). Returns the reason.
 mechanism::Reason evaluate(const Model& model, Data& data, const mechanism::Pose& pose);
+// Both variants on data.mech, which must hold a Reachable pose (the caller's inverse kinematics
+// copied in, e.g. from mechanism::workspace_check, or the Pose overload's): what they share (J_x's
+// and J_qext's limb rows, J_x's (x_B, y_B) block inverted, J, the actuators' compliance, the links'
+// velocities and links 1-5's inertia in x_B and y_B) is computed once. Each variant's results
+// equal those of evaluating it alone, bit for bit.
+void evaluate(const Model& model, Data& data);
 // One variant on data.mech, which must hold a Reachable pose.
 void evaluate(const Model& model, Data& data, Variant variant);
-// One variant at a pose whose inverse kinematics the caller has solved (`pose` Reachable, e.g.
-// from mechanism::workspace_check): copied into data.mech (no heap memory), then evaluated.
+// One variant at a pose whose inverse kinematics the caller has solved (`pose` Reachable):
+// copied into data.mech (no heap memory), then evaluated.
 void evaluate(const Model& model, Data& data, const mechanism::Data& pose, Variant variant);
 
 // Deflection at B under any load (see Result for units).

@@ -171,10 +171,11 @@ std::array<Vector3d, 9> link_rates(const mechanism::Model& m, const Pose& p, con
   mechanism::Data a, b;
   mechanism::inverse_kinematics(m, a, pose(vec(p) + h * xdot));
   mechanism::inverse_kinematics(m, b, pose(vec(p) - h * xdot));
+  const auto la = mechanism::link_states(a), lb = mechanism::link_states(b);
   std::array<Vector3d, 9> v{};
   for (int i = 1; i <= 8; ++i) {
-    v[i].head<2>() = (a.link[i].com - b.link[i].com) / (2 * h);
-    v[i](2) = std::remainder(a.link[i].angle - b.link[i].angle, 2 * std::numbers::pi) / (2 * h);
+    v[i].head<2>() = (la[i].com - lb[i].com) / (2 * h);
+    v[i](2) = std::remainder(la[i].angle - lb[i].angle, 2 * std::numbers::pi) / (2 * h);
   }
   return v;
 }
@@ -385,6 +386,50 @@ TEST_F(Fixture, ReadingsDifferOnlyInTheRotationRate) {
     EXPECT_LT(rel(d.passive.Mx.topLeftCorner<2, 2>(), e.passive.Mx.topLeftCorner<2, 2>()), 1e-14);
     EXPECT_EQ(d.passive.compliance, e.passive.compliance);
   }
+}
+
+template <class R>
+void expect_identical(const R& a, const R& b) {
+  EXPECT_EQ(a.Jx, b.Jx);
+  EXPECT_EQ(a.Jqext, b.Jqext);
+  EXPECT_EQ(a.Jprime, b.Jprime);
+  EXPECT_EQ(a.kq, b.kq);
+  EXPECT_EQ(a.compliance, b.compliance);
+  EXPECT_EQ(a.stiffness, b.stiffness);
+  EXPECT_EQ(a.J, b.J);
+  for (int i = 1; i <= 8; ++i) EXPECT_EQ(a.Cx[i], b.Cx[i]) << "link " << i;
+  EXPECT_EQ(a.Mx, b.Mx);
+  EXPECT_EQ(a.deflection, b.deflection);
+  EXPECT_EQ(a.frequencies_hz, b.frequencies_hz);
+  EXPECT_EQ(a.modes, b.modes);
+}
+
+// The shared two-variant evaluation equals each variant evaluated alone, to the bit.
+TEST_F(Fixture, BothVariantsAtOnceEqualEachAlone) {
+  int poses = 0;
+  for (auto [pm, cm] : sets) {
+    for (const Model* model : {pm, cm}) {
+      for (double th : {0.0, 0.05}) {
+        for (double x = -0.3; x <= 0.3; x += 0.02) {
+          for (double y = 0.3; y <= 0.8; y += 0.02) {
+            mechanism::Data md;
+            if (mechanism::workspace_check(model->mech, md, {x, y, th}) != Reason::Reachable)
+              continue;
+            Data both, passive, no_passive;
+            both.mech = md;
+            evaluate(*model, both);
+            evaluate(*model, passive, md, Variant::Passive);
+            evaluate(*model, no_passive, md, Variant::NoPassive);
+            expect_identical(both.passive, passive.passive);
+            expect_identical(both.no_passive, no_passive.no_passive);
+            EXPECT_EQ(both.k7, passive.k7);
+            ++poses;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(poses, 1000);
 }
 
 TEST_F(Fixture, UnreachablePoseLeavesResultsAlone) {
