@@ -155,11 +155,12 @@ BudgetRecord BudgetEvaluator::record(double x_mm, double y_mm, bool warm) {
   out.reason = mechanism::workspace_check(m.paper.mech, m.md, {x_mm * 1e-3, y_mm * 1e-3, 0.0});
   if (out.reason != mechanism::Reason::Reachable) return out;
   std::vector<char> solved(m.models.size() * 2, 0);
+  m.paper_data.mech = m.consistent_data.mech = m.md;
+  lumped::evaluate(m.paper, m.paper_data);
+  lumped::evaluate(m.consistent, m.consistent_data);
   for (int v = 0; v < 2; ++v) {
     const Variant mv = static_cast<Variant>(v);
     const int n = pose_dofs(mv);
-    lumped::evaluate(m.paper, m.paper_data, m.md, mv);
-    lumped::evaluate(m.consistent, m.consistent_data, m.md, mv);
     // The platform metric every pairing is measured in: the consistent M_x.
     const Eigen::MatrixXd W = v == 0 ? Eigen::MatrixXd(m.consistent_data.passive.Mx)
                                      : Eigen::MatrixXd(m.consistent_data.no_passive.Mx);

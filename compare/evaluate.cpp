@@ -139,13 +139,26 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
 
   // Every model below works on md: the inverse kinematics is not solved again.
   bool lumped_done[2] = {false, false};
+  const bool both = m.selection.passive && m.selection.no_passive;
   if (m.selection.lumped) {
+    // Both variants share their common quantities: one evaluation, its time split evenly.
+    double shared_seconds = 0;
+    if (both) {
+      const auto t = Clock::now();
+      m.lumped_data.mech = md;
+      lumped::evaluate(m.lumped, m.lumped_data);
+      shared_seconds = 0.5 * seconds_since(t);
+    }
     for (int v = 0; v < 2; ++v) {
       if (!m.selection.has(static_cast<Variant>(v))) continue;
       auto& r = out.r[0][v];
-      const auto t = Clock::now();
-      lumped::evaluate(m.lumped, m.lumped_data, md, static_cast<Variant>(v));
-      r.seconds = seconds_since(t);
+      if (both) {
+        r.seconds = shared_seconds;
+      } else {
+        const auto t = Clock::now();
+        lumped::evaluate(m.lumped, m.lumped_data, md, static_cast<Variant>(v));
+        r.seconds = seconds_since(t);
+      }
       if (v == 0) {
         copy_lumped(m.lumped_data.passive, r);
         r.k7 = m.lumped_data.k7;
@@ -160,12 +173,21 @@ PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
     // and in the consistent one (platform share), even when only the FE columns are asked for.
     const bool same_reading =
         m.settings.lumped.passive_inertia == lumped::PassiveInertia::Consistent;
+    if (both && !m.selection.lumped) {
+      m.lumped_data.mech = md;
+      lumped::evaluate(m.lumped, m.lumped_data);
+    }
+    if (both && !same_reading) {
+      m.consistent_data.mech = md;
+      lumped::evaluate(m.consistent, m.consistent_data);
+    }
+    if (both) lumped_done[0] = lumped_done[1] = true;
     for (int v = 0; v < 2; ++v) {
       if (!m.selection.has(static_cast<Variant>(v))) continue;
       const mechanism::Variant mv = static_cast<Variant>(v);
       if (!lumped_done[v]) lumped::evaluate(m.lumped, m.lumped_data, md, mv);
       const lumped::Data& cons = same_reading ? m.lumped_data : m.consistent_data;
-      if (!same_reading) lumped::evaluate(m.consistent, m.consistent_data, md, mv);
+      if (!same_reading && !both) lumped::evaluate(m.consistent, m.consistent_data, md, mv);
       if (!warm) m.fe_data.mesh(mv).clear_warm_start();
       const double below_hz = modes_below_hz(m.settings, m.lumped_data, mv);
       const fem::Status st = mesh::evaluate(m.fe, m.fe_data, md, mv, below_hz);
