@@ -22,6 +22,19 @@ void BM_PoseBothVariants(benchmark::State& state) {
 }
 BENCHMARK(BM_PoseBothVariants);
 
+// One pose solved once (IK outside the loop), both variants through the shared path.
+void BM_BothVariantsShared(benchmark::State& state) {
+  const lumped::Model model(mechanism::table1());
+  lumped::Data data;
+  lumped::evaluate(model, data, {0.05, 0.55, 0});
+  for (auto _ : state) {
+    lumped::evaluate(model, data);
+    benchmark::DoNotOptimize(data.passive.frequencies_hz.data());
+    benchmark::DoNotOptimize(data.no_passive.frequencies_hz.data());
+  }
+}
+BENCHMARK(BM_BothVariantsShared);
+
 void BM_WorkspaceCheckOnly(benchmark::State& state) {
   const mechanism::Model model(mechanism::table1());
   mechanism::Data data;
