@@ -105,8 +105,8 @@ void share(const Model& model, const mechanism::Data& md, Shared& s) {
     }
 }
 
-// Not inlined: one body, one stack layout, for the shared and the one-variant paths (Eigen's
-// fixed-size products vectorise by the alignment of their destination, which sets their order).
+// Not inlined: one body for the shared and the one-variant paths, so that Eigen's fixed-size
+// products below take the same evaluation paths (and summation orders) in both.
 template <int N, int Q>
 [[gnu::noinline]] void compute(const Model& model, const mechanism::Data& md, const Shared& s,
                                double k7, Result<N, Q>& res) {
