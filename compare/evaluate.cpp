@@ -151,14 +151,28 @@ bool Evaluator::Impl::begin(double x_mm, double y_mm, int i, PoseRecord& out) {
   // Every model works on md: the inverse kinematics is not solved again. The pairing needs the
   // lumped modes in the caller's reading (MAC weighting) and in the consistent one (platform
   // share), even when only the FE columns are asked for.
+  if (!(selection.lumped || selection.fe)) return true;
+  // Both variants share their common quantities: one evaluation, its time split evenly.
+  const bool both = selection.passive && selection.no_passive;
+  double shared_seconds = 0;
+  if (both) {
+    const auto t = Clock::now();
+    lumped_data[i].mech = md;
+    lumped::evaluate(lumped, lumped_data[i]);
+    shared_seconds = 0.5 * seconds_since(t);
+    if (selection.fe && !same_reading()) {
+      consistent_data[i].mech = md;
+      lumped::evaluate(consistent, consistent_data[i]);
+    }
+  }
   for (int v = 0; v < 2; ++v) {
     const Variant mv = static_cast<Variant>(v);
-    if (!selection.has(mv) || !(selection.lumped || selection.fe)) continue;
+    if (!selection.has(mv)) continue;
     const auto t = Clock::now();
-    lumped::evaluate(lumped, lumped_data[i], md, mv);
+    if (!both) lumped::evaluate(lumped, lumped_data[i], md, mv);
     if (selection.lumped) {
       auto& r = out.r[0][v];
-      r.seconds = seconds_since(t);
+      r.seconds = both ? shared_seconds : seconds_since(t);
       if (v == 0) {
         copy_lumped(lumped_data[i].passive, r);
         r.k7 = lumped_data[i].k7;
@@ -166,7 +180,8 @@ bool Evaluator::Impl::begin(double x_mm, double y_mm, int i, PoseRecord& out) {
         copy_lumped(lumped_data[i].no_passive, r);
       }
     }
-    if (selection.fe && !same_reading()) lumped::evaluate(consistent, consistent_data[i], md, mv);
+    if (selection.fe && !same_reading() && !both)
+      lumped::evaluate(consistent, consistent_data[i], md, mv);
   }
   return true;
 }
