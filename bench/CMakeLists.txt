@@ -7,6 +7,8 @@ foreach(src ${benches})
   set(lib jobs)
   if(module STREQUAL "render")
     set(lib output)  # the renderer alone: no solver libraries to build
+  elseif(module STREQUAL "fem")
+    set(lib fem)  # the FE core alone
   endif()
   target_link_libraries(${name} PRIVATE ${lib} benchmark::benchmark stiffmap_warnings)
 endforeach()

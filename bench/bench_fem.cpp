@@ -7,9 +7,14 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
 
+#include "fem/batch.hpp"
 #include "fem/eigen_solver.hpp"
 #include "fem/static_solver.hpp"
+#include "fem/sturm.hpp"
 
 namespace {
 
@@ -208,8 +213,249 @@ void sizes(benchmark::internal::Benchmark* b) {
   for (int n : {100, 250, 1000, 5000, 20000}) b->Arg(n);
 }
 
+// Batched evaluation (fem/batch.hpp, docs/fem.md "Batched evaluation"): kLanes poses of one
+// ladder, each stage by the one-pose classes (one system after the other) and batched (all
+// lanes at once). range(1): 0 one-pose, 1 batched. The counter per_system [s] is the time of an
+// iteration divided by kLanes, for both paths.
+struct Poses {
+  std::vector<std::unique_ptr<System>> systems;
+  SparseMatrix pattern;
+  std::vector<double> k, m;
+  int n = 0;
+
+  explicit Poses(int dofs) {
+    Ladder l = make_ladder(bays_for(dofs));
+    for (int p = 0; p < kLanes; ++p) {
+      perturb(l, 3 * p + 1);
+      systems.push_back(std::make_unique<System>(l.model));
+    }
+    pattern = systems[0]->Kr();
+    n = static_cast<int>(pattern.rows());
+    const Eigen::Index nnz = pattern.nonZeros();
+    k.resize(nnz * kLanes);
+    m.resize(nnz * kLanes);
+    for (int p = 0; p < kLanes; ++p)
+      for (Eigen::Index q = 0; q < nnz; ++q) {
+        k[q * kLanes + p] = systems[p]->Kr().valuePtr()[q];
+        m[q * kLanes + p] = systems[p]->Mr().valuePtr()[q];
+      }
+  }
+  const SparseMatrix& K(int l) const { return systems[l]->Kr(); }
+  const SparseMatrix& M(int l) const { return systems[l]->Mr(); }
+};
+
+void per_system(benchmark::State& st, const Poses& poses) {
+  st.counters["per_system"] =
+      benchmark::Counter(kLanes * static_cast<double>(st.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  st.counters["dofs"] = poses.n;
+  st.SetLabel(st.range(1) ? std::string("batched ") + batch_isa() : "one-pose");
+}
+
+std::vector<Eigen::VectorXd> lane_loads(int n) {
+  std::vector<Eigen::VectorXd> b;
+  for (int l = 0; l < kLanes; ++l) {
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) v[i] = std::sin(0.37 * i + l);
+    b.push_back(v);
+  }
+  return b;
+}
+
+std::vector<double> to_soa(const std::vector<Eigen::VectorXd>& v) {
+  const int n = static_cast<int>(v[0].size());
+  std::vector<double> out(static_cast<std::size_t>(n) * kLanes);
+  for (int l = 0; l < kLanes; ++l)
+    for (int i = 0; i < n; ++i) out[i * kLanes + l] = v[l][i];
+  return out;
+}
+
+EigenOptions lanczos_options(int k) {
+  EigenOptions opt;
+  opt.num_modes = k;
+  opt.method = EigenMethod::StandardLanczos;
+  opt.shift = 0.0;
+  return opt;
+}
+
+void BM_BatchFactorize(benchmark::State& st) {
+  const Poses poses(static_cast<int>(st.range(0)));
+  if (st.range(1)) {
+    BatchLdlt f;
+    if (!f.analyze(poses.pattern)) st.SkipWithError("analyze failed");
+    for (auto _ : st) {
+      f.factorize(poses.k.data(), nullptr, nullptr);
+      benchmark::DoNotOptimize(f.min_pivot_ratio());
+    }
+  } else {
+    Cholesky chol;
+    require(chol.factorize(poses.K(0)), st);
+    for (auto _ : st)
+      for (int l = 0; l < kLanes; ++l) require(chol.factorize(poses.K(l)), st);
+  }
+  per_system(st, poses);
+}
+
+void BM_BatchSolve(benchmark::State& st) {
+  const Poses poses(static_cast<int>(st.range(0)));
+  const std::vector<Eigen::VectorXd> b = lane_loads(poses.n);
+  if (st.range(1)) {
+    BatchLdlt f;
+    if (!f.analyze(poses.pattern)) st.SkipWithError("analyze failed");
+    f.factorize(poses.k.data(), nullptr, nullptr);
+    const std::vector<double> bs = to_soa(b);
+    std::vector<double> x(bs.size());
+    for (auto _ : st) {
+      f.solve(bs.data(), x.data());
+      benchmark::DoNotOptimize(x.data());
+    }
+  } else {
+    std::vector<Cholesky> chol(kLanes);
+    for (int l = 0; l < kLanes; ++l) require(chol[l].factorize(poses.K(l)), st);
+    Eigen::VectorXd x(poses.n);
+    for (auto _ : st)
+      for (int l = 0; l < kLanes; ++l) {
+        chol[l].solve(b[l].data(), x.data());
+        benchmark::DoNotOptimize(x.data());
+      }
+  }
+  per_system(st, poses);
+}
+
+// The Sturm count's L D L^T of K - s M (s between the 7th and 8th eigenvalue).
+void BM_BatchSturm(benchmark::State& st) {
+  const Poses poses(static_cast<int>(st.range(0)));
+  PerLane<double> s{};
+  for (int l = 0; l < kLanes; ++l) {
+    Modes dense;
+    require(solve_dense_eigen(poses.K(l), poses.M(l), 8, dense), st);
+    s[l] = 0.5 * (dense.eigenvalues[6] + dense.eigenvalues[7]);
+  }
+  if (st.range(1)) {
+    BatchLdlt f;
+    if (!f.analyze(poses.pattern)) st.SkipWithError("analyze failed");
+    for (auto _ : st) {
+      f.factorize(poses.k.data(), poses.m.data(), s.data());
+      benchmark::DoNotOptimize(f.negative_pivots());
+    }
+  } else {
+    SturmCount sturm;
+    for (auto _ : st)
+      for (int l = 0; l < kLanes; ++l)
+        benchmark::DoNotOptimize(sturm.below(poses.K(l), poses.M(l), s[l]));
+  }
+  per_system(st, poses);
+}
+
+// 7 modes, StandardLanczos at shift 0 with the stiffness factor given (no factorization timed);
+// range(2): 0 cold, 1 warm (from the modes of the same poses).
+void BM_BatchLanczos(benchmark::State& st) {
+  const Poses poses(static_cast<int>(st.range(0)));
+  const bool warm = st.range(2) != 0;
+  std::vector<Cholesky> chol(kLanes);
+  std::vector<Modes> prev(kLanes);
+  EigenSolver solver;
+  for (int l = 0; l < kLanes; ++l) {
+    require(chol[l].factorize(poses.K(l)), st);
+    EigenOptions opt = lanczos_options(7);
+    opt.stiffness_factor = &chol[l];
+    require(solver.solve(poses.K(l), poses.M(l), opt, prev[l]), st);
+  }
+  double ops = 0;
+  if (st.range(1)) {
+    BatchLdlt f;
+    if (!f.analyze(poses.pattern)) st.SkipWithError("analyze failed");
+    f.factorize(poses.k.data(), nullptr, nullptr);
+    std::vector<Eigen::VectorXd> sums;
+    for (const Modes& p : prev) sums.push_back(p.shapes.rowwise().sum());
+    const std::vector<double> start = to_soa(sums);
+    BatchEigenOptions opt;
+    opt.num_modes.fill(7);
+    if (warm) opt.start = start.data();
+    BatchModes modes;
+    for (auto _ : st) {
+      batch_lanczos(f, poses.pattern, poses.m.data(), opt, modes);
+      if (modes.converged != kAllLanes) st.SkipWithError("a lane did not converge");
+      for (long o : modes.operations) ops += static_cast<double>(o);
+    }
+  } else {
+    std::vector<EigenOptions> opt(kLanes, lanczos_options(7));
+    for (int l = 0; l < kLanes; ++l) {
+      opt[l].stiffness_factor = &chol[l];
+      if (warm) opt[l].start = &prev[l].shapes;
+    }
+    Modes modes;
+    for (auto _ : st)
+      for (int l = 0; l < kLanes; ++l) {
+        require(solver.solve(poses.K(l), poses.M(l), opt[l], modes), st);
+        ops += static_cast<double>(modes.operations);
+      }
+  }
+  st.counters["op_calls"] = benchmark::Counter(ops / kLanes, benchmark::Counter::kAvgIterations);
+  per_system(st, poses);
+}
+
+// The certificate of 7 modes: residuals ||K x - lambda M x|| / ||K x|| and the Sturm count at
+// lambda_7 (1 + 1e-6); one-pose as EigenSolver::certify's first attempt, with its classes.
+void BM_BatchCertify(benchmark::State& st) {
+  const Poses poses(static_cast<int>(st.range(0)));
+  BatchLdlt f, sturm;
+  if (!f.analyze(poses.pattern)) st.SkipWithError("analyze failed");
+  f.factorize(poses.k.data(), nullptr, nullptr);
+  BatchEigenOptions opt;
+  opt.num_modes.fill(7);
+  BatchModes modes;
+  batch_lanczos(f, poses.pattern, poses.m.data(), opt, modes);
+  if (modes.converged != kAllLanes) st.SkipWithError("a lane did not converge");
+  if (st.range(1)) {
+    PerLane<Certificate> cert;
+    for (auto _ : st) {
+      batch_certify(poses.pattern, poses.k.data(), poses.m.data(), modes, kAllLanes, 1e-6, sturm,
+                    cert);
+      benchmark::DoNotOptimize(cert.data());
+    }
+  } else {
+    SturmCount count;
+    Eigen::MatrixXd kx, mx;
+    for (auto _ : st)
+      for (int l = 0; l < kLanes; ++l) {
+        const Eigen::MatrixXd& x = modes.shapes[l];
+        const Eigen::VectorXd& lambda = modes.eigenvalues[l];
+        kx.noalias() = poses.K(l) * x;
+        mx.noalias() = poses.M(l) * x;
+        double residual = 0;
+        for (int j = 0; j < 7; ++j)
+          residual =
+              std::max(residual, (kx.col(j) - lambda[j] * mx.col(j)).norm() / kx.col(j).norm());
+        benchmark::DoNotOptimize(residual);
+        benchmark::DoNotOptimize(count.below(poses.K(l), poses.M(l), lambda[6] * (1 + 1e-6)));
+      }
+  }
+  per_system(st, poses);
+}
+
 }  // namespace
 
+BENCHMARK(BM_BatchFactorize)
+    ->ArgsProduct({{200, 1000}, {0, 1}})
+    ->ArgNames({"dofs", "batched"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BatchSolve)
+    ->ArgsProduct({{200, 1000}, {0, 1}})
+    ->ArgNames({"dofs", "batched"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BatchSturm)
+    ->ArgsProduct({{200, 1000}, {0, 1}})
+    ->ArgNames({"dofs", "batched"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BatchLanczos)
+    ->ArgsProduct({{200, 1000}, {0, 1}, {0, 1}})
+    ->ArgNames({"dofs", "batched", "warm"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BatchCertify)
+    ->ArgsProduct({{200, 1000}, {0, 1}})
+    ->ArgNames({"dofs", "batched"})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Update)->Apply(sizes)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Factorize)
     ->ArgsProduct({{100, 250, 1000, 5000, 20000}, {0, 1}, {0, 1}})
