@@ -3,7 +3,9 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -500,6 +502,25 @@ TEST(BatchIsa, EveryInstructionSetGivesTheSameBits) {
   }
   set_batch_isa(before.c_str());
   EXPECT_FALSE(set_batch_isa("sse9"));
+}
+
+// Run by the next test in a child process with STIFFMAP_SIMD set; alone, checks the default.
+TEST(BatchIsa, ChosenAtTheFirstCall) {
+  const char* want = std::getenv("STIFFMAP_SIMD");
+  if (want) {
+    EXPECT_STREQ(batch_isa(), want);
+  } else {
+    EXPECT_EQ(batch_isa(), isas().front());
+  }
+}
+
+TEST(BatchIsa, EnvironmentForcesALowerOne) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  for (const std::string& isa : isas()) {
+    const std::string cmd = "STIFFMAP_SIMD=" + isa + " '" + self +
+                            "' --gtest_filter=BatchIsa.ChosenAtTheFirstCall > /dev/null 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << isa;
+  }
 }
 
 TEST(BatchLanes, ALaneDoesNotSeeItsNeighbours) {
