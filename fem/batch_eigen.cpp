@@ -1,6 +1,7 @@
 #include <Spectra/Util/SimpleRandom.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Jacobi>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -12,8 +13,83 @@
 
 namespace stiffmap::fem {
 
+namespace batch_detail {
+
+// A step's rotations act on each row of Q alone: the last row costs O(m) a step, Q O(m^2).
+bool tridiagonal_last_row(Eigen::VectorXd& diag, Eigen::VectorXd& sub, Eigen::VectorXd& last) {
+  const Eigen::Index n = diag.size();
+  last.setZero(n);
+  last[n - 1] = 1.0;
+  Eigen::Index end = n - 1, start = 0, iter = 0;
+  const double zero = std::numeric_limits<double>::min();
+  const double precision_inv = 1.0 / std::numeric_limits<double>::epsilon();
+  constexpr Eigen::Index max_iterations = 30;
+  while (end > 0) {
+    for (Eigen::Index i = start; i < end; ++i) {
+      if (std::abs(sub[i]) < zero) {
+        sub[i] = 0.0;
+      } else {
+        const double scaled = precision_inv * sub[i];
+        if (scaled * scaled <= std::abs(diag[i]) + std::abs(diag[i + 1])) sub[i] = 0.0;
+      }
+    }
+    while (end > 0 && sub[end - 1] == 0.0) end--;
+    if (end <= 0) break;
+    if (++iter > max_iterations * n) return false;
+    start = end - 1;
+    while (start > 0 && sub[start - 1] != 0) start--;
+    const double td = (diag[end - 1] - diag[end]) * 0.5;
+    const double e = sub[end - 1];
+    double mu = diag[end];
+    if (td == 0.0) {
+      mu -= std::abs(e);
+    } else if (e != 0.0) {
+      const double e2 = e * e;
+      const double h = Eigen::numext::hypot(td, e);
+      if (e2 == 0.0)
+        mu -= e / ((td + (td > 0.0 ? h : -h)) / e);
+      else
+        mu -= e2 / (td + (td > 0.0 ? h : -h));
+    }
+    double x = diag[start] - mu;
+    double z = sub[start];
+    for (Eigen::Index k = start; k < end && z != 0.0; ++k) {
+      Eigen::JacobiRotation<double> rot;
+      rot.makeGivens(x, z);
+      const double c = rot.c(), s = rot.s();
+      const double sdk = s * diag[k] + c * sub[k];
+      const double dkp1 = s * sub[k] + c * diag[k + 1];
+      diag[k] = c * (c * diag[k] - s * sub[k]) - s * (c * sub[k] - s * diag[k + 1]);
+      diag[k + 1] = s * sdk + c * dkp1;
+      sub[k] = c * sdk - s * dkp1;
+      if (k > start) sub[k - 1] = c * sub[k - 1] - s * z;
+      x = sub[k];
+      if (k < end - 1) {
+        z = -s * sub[k + 1];
+        sub[k + 1] = c * sub[k + 1];
+      }
+      // Q = Q G on the last row of Q.
+      const double qk = last[k], qk1 = last[k + 1];
+      last[k] = c * qk + (-s) * qk1;
+      last[k + 1] = -(-s) * qk + c * qk1;
+    }
+  }
+  for (Eigen::Index i = 0; i + 1 < n; ++i) {
+    Eigen::Index k = 0;
+    diag.segment(i, n - i).minCoeff(&k);
+    if (k > 0) {
+      std::swap(diag[i], diag[k + i]);
+      std::swap(last[i], last[k + i]);
+    }
+  }
+  return true;
+}
+
+}  // namespace batch_detail
+
 using batch_detail::Buffer;
 using batch_detail::kernels;
+using batch_detail::tridiagonal_last_row;
 
 namespace {
 
@@ -22,8 +98,9 @@ std::size_t idx(int i, int l) { return static_cast<std::size_t>(i) * kLanes + l;
 // Per-thread workspace of batch_lanczos, grown as needed: no allocation once warm.
 struct LanczosWork {
   Buffer V, w, a, b, x, alpha, beta, h;
+  batch_detail::LowerTriangle mass;
   Eigen::VectorXd random;
-  Eigen::VectorXd diag, sub;
+  Eigen::VectorXd diag, sub, theta_all, sub_work, last;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tridiag;
   std::vector<int> order;
   PerLane<Eigen::MatrixXd> Y;
@@ -103,8 +180,12 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
   double* w = ws.w.data();
   double* a = ws.a.data();
   double* b = ws.b.data();
-  const int* outer = pattern.outerIndexPtr();
-  const int* inner = pattern.innerIndexPtr();
+  ws.mass.split(pattern);
+  ws.mass.gather(m_values);
+  auto mass = [&](const double* x, double* y) {
+    kern.symv(n, ws.mass.outer.data(), ws.mass.inner.data(), ws.mass.diag.data(),
+              ws.mass.values.data(), x, y);
+  };
 
   // The start vector, in V_0: y0 = L_c^{-1} P M x0 plus 1e-3 |y0| of the random vector (warm),
   // or the random vector (cold), as EigenSolver::solve_lanczos.
@@ -122,7 +203,7 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
     }
   }
   if (warm) {
-    kern.symv(n, outer, inner, m_values, options.start, a);
+    mass(options.start, a);
     factor.half_solve(a, V);
   }
   for (int l = 0; l < kLanes; ++l) {
@@ -147,7 +228,7 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
   for (int j = 0; active && j < dim; ++j) {
     const double* Vj = V + j * nl;
     factor.half_solve_t(Vj, a);
-    kern.symv(n, outer, inner, m_values, a, b);
+    mass(a, b);
     factor.half_solve(b, w);
     for (int l = 0; l < kLanes; ++l) steps[l] += active >> l & 1;
     kern.dot(n, w, w, w_norm);
@@ -172,13 +253,13 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
         ws.sub.resize(m - 1);
         for (int i = 0; i < m; ++i) ws.diag[i] = ws.alpha[idx(i, l)];
         for (int i = 0; i + 1 < m; ++i) ws.sub[i] = ws.beta[idx(i, l)];
-        ws.tridiag.computeFromTridiagonal(ws.diag, ws.sub, Eigen::ComputeEigenvectors);
-        if (ws.tridiag.info() != Eigen::Success) {
+        ws.theta_all = ws.diag;
+        ws.sub_work = ws.sub;
+        if (!tridiagonal_last_row(ws.theta_all, ws.sub_work, ws.last)) {
           active &= ~(LaneMask{1} << l);
           continue;
         }
-        const Eigen::VectorXd& theta = ws.tridiag.eigenvalues();
-        const Eigen::MatrixXd& S = ws.tridiag.eigenvectors();
+        const Eigen::VectorXd& theta = ws.theta_all;
         std::vector<int>& order = ws.order;
         order.resize(m);
         std::iota(order.begin(), order.end(), 0);
@@ -187,15 +268,22 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
         bool converged = true;
         for (int i = 0; i < k && converged; ++i) {
           const double t = theta[order[i]];
-          converged = std::abs(S(m - 1, order[i])) * beta_j[l] <
+          converged = std::abs(ws.last[order[i]]) * beta_j[l] <
                       options.tolerance * std::max(eps23, std::abs(t));
         }
         if (converged) {
+          // Once per lane: the whole eigenvector matrix, by Eigen (the same QR steps).
+          ws.tridiag.computeFromTridiagonal(ws.diag, ws.sub, Eigen::ComputeEigenvectors);
+          if (ws.tridiag.info() != Eigen::Success) {
+            active &= ~(LaneMask{1} << l);
+            continue;
+          }
+          const Eigen::MatrixXd& S = ws.tridiag.eigenvectors();
           ws.Y[l].resize(m, k);
           ws.theta[l].resize(k);
           for (int i = 0; i < k; ++i) {
             ws.Y[l].col(i) = S.col(order[i]);
-            ws.theta[l][i] = theta[order[i]];
+            ws.theta[l][i] = ws.tridiag.eigenvalues()[order[i]];
           }
           found_at[l] = m;
           pending |= LaneMask{1} << l;
@@ -207,10 +295,9 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
     }
     if (m == dim) break;
     // The next basis vector; a lane that has stopped gets zeros, so its later products are zero.
-    double* next = V + m * nl;
-    for (int i = 0; i < n; ++i)
-      for (int l = 0; l < kLanes; ++l)
-        next[idx(i, l)] = (active >> l & 1) ? w[idx(i, l)] / beta_j[l] : 0.0;
+    double on[kLanes];
+    for (int l = 0; l < kLanes; ++l) on[l] = active >> l & 1;
+    kern.divide_masked(n, w, beta_j, on, V + m * nl);
   }
 
   // Shapes x = P^T L_c^{-T} V Y / sqrt(theta), mode by mode for all converged lanes at once.
@@ -230,18 +317,12 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
       if ((pending >> l & 1) && i < num[l]) cols = std::max(cols, found_at[l]);
     for (int c = 0; c < cols; ++c) {
       // Lane l adds its own V_c Y(c, i) for c < its m only: its bits do not see the others'.
-      double y[kLanes];
-      bool on[kLanes];
+      double y[kLanes], on[kLanes];
       for (int l = 0; l < kLanes; ++l) {
         on[l] = (pending >> l & 1) && i < num[l] && c < found_at[l];
         y[l] = on[l] ? ws.Y[l](c, i) : 0.0;
       }
-      const double* Vc = V + c * nl;
-      for (int r = 0; r < n; ++r)
-        for (int l = 0; l < kLanes; ++l) {
-          const double v = x[idx(r, l)] + Vc[idx(r, l)] * y[l];
-          x[idx(r, l)] = on[l] ? v : x[idx(r, l)];
-        }
+      kern.accumulate_masked(n, V + c * nl, y, on, x);
     }
     factor.half_solve_t(x, b);
     for (int l = 0; l < kLanes; ++l) {

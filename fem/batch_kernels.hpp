@@ -2,6 +2,7 @@
 // Internal to fem/batch_*.cpp: the symbolic schedule of a BatchLdlt and the SoA kernels, one
 // table per instruction set (fem/batch_ldlt.cpp). Vectors are n x kLanes, value i of lane l at
 // [i * kLanes + l].
+#include <Eigen/Core>
 #include <cstddef>
 #include <new>
 #include <vector>
@@ -50,15 +51,39 @@ struct Kernels {
   void (*divide)(int n, const double* d, double* y);                    // y_i /= d_i
   void (*gather)(int n, const int* perm, const double* b, double* y);   // y_k = b_perm[k]
   void (*scatter)(int n, const int* perm, const double* y, double* x);  // x_perm[k] = y_k
-  // y = A x from the lower triangle (i >= j) of a compressed column pattern.
-  void (*symv)(int n, const int* outer, const int* inner, const double* values, const double* x,
-               double* y);
+  // y = A x, A given by its diagonal and its strictly lower triangle (LowerTriangle).
+  void (*symv)(int n, const int* outer, const int* inner, const double* diag, const double* values,
+               const double* x, double* y);
   void (*dot)(int n, const double* a, const double* b, double* out);     // out_l = sum_i a_il b_il
   void (*axpy)(int n, const double* alpha, const double* x, double* y);  // y -= alpha_l x
   // h_c = V_c . w for c < cols (V_c n * kLanes apart), then w -= sum_c h_c V_c.
   void (*orthogonalize)(int n, int cols, const double* V, double* w, double* h);
+  // out = w / beta in the lanes with on_l != 0, 0 in the others.
+  void (*divide_masked)(int n, const double* w, const double* beta, const double* on, double* out);
+  // x += y_l v in the lanes with on_l != 0; the others keep their bits.
+  void (*accumulate_masked)(int n, const double* v, const double* y, const double* on, double* x);
+};
+
+// The lower triangle of a compressed column pattern (full or lower storage) apart: the
+// diagonal, and the strictly lower entries by columns, with their SoA values gathered from the
+// pattern's, so that products run without a branch on the entries.
+struct LowerTriangle {
+  int n = 0;
+  std::vector<int> pattern_outer, pattern_inner;  // what was split
+  std::vector<int> outer, inner, src;             // strictly lower; src: value index
+  std::vector<int> diag_src;                      // value index of A_jj, -1 if not stored
+  Buffer diag, values;
+
+  void split(const SparseMatrix& pattern);  // kept while the pattern is the same
+  void gather(const double* pattern_values);
 };
 
 const Kernels& kernels();
+
+// Eigen's SelfAdjointEigenSolver::computeFromTridiagonal (the same QR steps, deflation and sort:
+// the same eigenvalues, ascending, in diag) keeping only the last row of the eigenvector matrix,
+// all the convergence test of the Lanczos iteration reads. sub is destroyed; false if no
+// convergence.
+bool tridiagonal_last_row(Eigen::VectorXd& diag, Eigen::VectorXd& sub, Eigen::VectorXd& last);
 
 }  // namespace stiffmap::fem::batch_detail

@@ -139,19 +139,20 @@ struct Lanes {
 }
 
 [[gnu::always_inline]] inline void symv_body(int n, const int* outer, const int* inner,
-                                             const double* values, const double* x, double* y) {
-  for (int i = 0; i < n; ++i) store(at(y, i), Lanes{});
+                                             const double* diag, const double* values,
+                                             const double* x, double* y) {
+  for (int i = 0; i < n; ++i) {
+    const Lanes a = load(at(diag, i)), xi = load(at(x, i));
+    Lanes yi;
+    for (int l = 0; l < kLanes; ++l) yi.v[l] = a.v[l] * xi.v[l];
+    store(at(y, i), yi);
+  }
   for (int j = 0; j < n; ++j) {
     const Lanes xj = load(at(x, j));
     Lanes yj = load(at(y, j));
     for (int p = outer[j]; p < outer[j + 1]; ++p) {
       const int i = inner[p];
-      if (i < j) continue;
       const Lanes a = load(at(values, p));
-      if (i == j) {
-        for (int l = 0; l < kLanes; ++l) yj.v[l] += a.v[l] * xj.v[l];
-        continue;
-      }
       const Lanes xi = load(at(x, i));
       Lanes yi = load(at(y, i));
       for (int l = 0; l < kLanes; ++l) {
@@ -201,43 +202,115 @@ struct Lanes {
   }
 }
 
+// Lane selections as bit masks: a compare-and-select per lane would become branches.
+struct Bits {
+  std::uint64_t v[kLanes];
+};
+
+[[gnu::always_inline]] inline Bits mask_of(const double* on) {
+  Bits m;
+  for (int l = 0; l < kLanes; ++l) m.v[l] = on[l] != 0.0 ? ~std::uint64_t{0} : 0;
+  return m;
+}
+
+[[gnu::always_inline]] inline Bits bits(const Lanes& x) {
+  Bits b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+[[gnu::always_inline]] inline Lanes lanes(const Bits& b) {
+  Lanes x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+[[gnu::always_inline]] inline void divide_masked_body(int n, const double* w, const double* beta,
+                                                      const double* on, double* out) {
+  const Bits m = mask_of(on);
+  const Lanes b = load(beta);
+  Lanes safe;
+  for (int l = 0; l < kLanes; ++l) safe.v[l] = on[l] != 0.0 ? b.v[l] : 1.0;
+  for (int i = 0; i < n; ++i) {
+    const Lanes wi = load(at(w, i));
+    Lanes q;
+    for (int l = 0; l < kLanes; ++l) q.v[l] = wi.v[l] / safe.v[l];
+    Bits r = bits(q);
+    for (int l = 0; l < kLanes; ++l) r.v[l] &= m.v[l];
+    store(at(out, i), lanes(r));
+  }
+}
+
+[[gnu::always_inline]] inline void accumulate_masked_body(int n, const double* v, const double* y,
+                                                          const double* on, double* x) {
+  const Bits m = mask_of(on);
+  const Lanes c = load(y);
+  for (int i = 0; i < n; ++i) {
+    const Lanes vi = load(at(v, i));
+    const Lanes xi = load(at(x, i));
+    Lanes sum;
+    for (int l = 0; l < kLanes; ++l) sum.v[l] = xi.v[l] + vi.v[l] * c.v[l];
+    const Bits sb = bits(sum), xb = bits(xi);
+    Bits r;
+    for (int l = 0; l < kLanes; ++l) r.v[l] = (sb.v[l] & m.v[l]) | (xb.v[l] & ~m.v[l]);
+    store(at(x, i), lanes(r));
+  }
+}
+
 // The same bodies compiled three times; a table per instruction set.
-#define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX)                                                     \
-  ATTR void factorize_##SUFFIX(const Schedule& s, const double* k, const double* m,              \
-                               const double* sigma, double* lx, double* d, double* adiag,        \
-                               double* sqrt_d, double* y) {                                      \
-    factorize_body(s, k, m, sigma, lx, d, adiag, sqrt_d, y);                                     \
-  }                                                                                              \
-  ATTR void forward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                   \
-    forward_body(s, lx, y);                                                                      \
-  }                                                                                              \
-  ATTR void backward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                  \
-    backward_body(s, lx, y);                                                                     \
-  }                                                                                              \
-  ATTR void divide_##SUFFIX(int n, const double* d, double* y) { divide_body(n, d, y); }         \
-  ATTR void gather_##SUFFIX(int n, const int* perm, const double* b, double* y) {                \
-    gather_body(n, perm, b, y);                                                                  \
-  }                                                                                              \
-  ATTR void scatter_##SUFFIX(int n, const int* perm, const double* y, double* x) {               \
-    scatter_body(n, perm, y, x);                                                                 \
-  }                                                                                              \
-  ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* values,       \
-                          const double* x, double* y) {                                          \
-    symv_body(n, outer, inner, values, x, y);                                                    \
-  }                                                                                              \
-  ATTR void dot_##SUFFIX(int n, const double* a, const double* b, double* out) {                 \
-    dot_body(n, a, b, out);                                                                      \
-  }                                                                                              \
-  ATTR void axpy_##SUFFIX(int n, const double* alpha, const double* x, double* y) {              \
-    axpy_body(n, alpha, x, y);                                                                   \
-  }                                                                                              \
-  ATTR void orthogonalize_##SUFFIX(int n, int cols, const double* V, double* w, double* h) {     \
-    orthogonalize_body(n, cols, V, w, h);                                                        \
-  }                                                                                              \
-  constexpr Kernels kernels_##SUFFIX{#SUFFIX,           factorize_##SUFFIX,    forward_##SUFFIX, \
-                                     backward_##SUFFIX, divide_##SUFFIX,       gather_##SUFFIX,  \
-                                     scatter_##SUFFIX,  symv_##SUFFIX,         dot_##SUFFIX,     \
-                                     axpy_##SUFFIX,     orthogonalize_##SUFFIX};
+#define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX)                                                      \
+  ATTR void factorize_##SUFFIX(const Schedule& s, const double* k, const double* m,               \
+                               const double* sigma, double* lx, double* d, double* adiag,         \
+                               double* sqrt_d, double* y) {                                       \
+    factorize_body(s, k, m, sigma, lx, d, adiag, sqrt_d, y);                                      \
+  }                                                                                               \
+  ATTR void forward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                    \
+    forward_body(s, lx, y);                                                                       \
+  }                                                                                               \
+  ATTR void backward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                   \
+    backward_body(s, lx, y);                                                                      \
+  }                                                                                               \
+  ATTR void divide_##SUFFIX(int n, const double* d, double* y) { divide_body(n, d, y); }          \
+  ATTR void gather_##SUFFIX(int n, const int* perm, const double* b, double* y) {                 \
+    gather_body(n, perm, b, y);                                                                   \
+  }                                                                                               \
+  ATTR void scatter_##SUFFIX(int n, const int* perm, const double* y, double* x) {                \
+    scatter_body(n, perm, y, x);                                                                  \
+  }                                                                                               \
+  ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* diag,          \
+                          const double* values, const double* x, double* y) {                     \
+    symv_body(n, outer, inner, diag, values, x, y);                                               \
+  }                                                                                               \
+  ATTR void divide_masked_##SUFFIX(int n, const double* w, const double* beta, const double* on,  \
+                                   double* out) {                                                 \
+    divide_masked_body(n, w, beta, on, out);                                                      \
+  }                                                                                               \
+  ATTR void accumulate_masked_##SUFFIX(int n, const double* v, const double* y, const double* on, \
+                                       double* x) {                                               \
+    accumulate_masked_body(n, v, y, on, x);                                                       \
+  }                                                                                               \
+  ATTR void dot_##SUFFIX(int n, const double* a, const double* b, double* out) {                  \
+    dot_body(n, a, b, out);                                                                       \
+  }                                                                                               \
+  ATTR void axpy_##SUFFIX(int n, const double* alpha, const double* x, double* y) {               \
+    axpy_body(n, alpha, x, y);                                                                    \
+  }                                                                                               \
+  ATTR void orthogonalize_##SUFFIX(int n, int cols, const double* V, double* w, double* h) {      \
+    orthogonalize_body(n, cols, V, w, h);                                                         \
+  }                                                                                               \
+  constexpr Kernels kernels_##SUFFIX{#SUFFIX,                                                     \
+                                     factorize_##SUFFIX,                                          \
+                                     forward_##SUFFIX,                                            \
+                                     backward_##SUFFIX,                                           \
+                                     divide_##SUFFIX,                                             \
+                                     gather_##SUFFIX,                                             \
+                                     scatter_##SUFFIX,                                            \
+                                     symv_##SUFFIX,                                               \
+                                     dot_##SUFFIX,                                                \
+                                     axpy_##SUFFIX,                                               \
+                                     orthogonalize_##SUFFIX,                                      \
+                                     divide_masked_##SUFFIX,                                      \
+                                     accumulate_masked_##SUFFIX};
 
 #if defined(__clang__)
 #define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq"), min_vector_width(512)))
@@ -561,14 +634,56 @@ void BatchLdlt::half_solve_t(const double* y, double* x) const {
 const int* BatchLdlt::permutation() const { return analyzed() ? impl_->s->perm.data() : nullptr; }
 const PerLane<double>& BatchLdlt::shifts() const { return impl_->sigma; }
 
+void batch_detail::LowerTriangle::split(const SparseMatrix& pattern) {
+  const int rows = static_cast<int>(pattern.rows());
+  const int* po = pattern.outerIndexPtr();
+  const int* pi = pattern.innerIndexPtr();
+  const auto nnz = static_cast<std::size_t>(pattern.nonZeros());
+  if (rows == n && pattern.isCompressed() && pattern_inner.size() == nnz &&
+      std::equal(pattern_outer.begin(), pattern_outer.end(), po) &&
+      std::equal(pattern_inner.begin(), pattern_inner.end(), pi))
+    return;
+  n = rows;
+  pattern_outer.assign(po, po + n + 1);
+  pattern_inner.assign(pi, pi + nnz);
+  outer.assign(n + 1, 0);
+  inner.clear();
+  src.clear();
+  diag_src.assign(n, -1);
+  for (int j = 0; j < n; ++j) {
+    for (int p = po[j]; p < po[j + 1]; ++p) {
+      if (pi[p] == j) diag_src[j] = p;
+      if (pi[p] <= j) continue;
+      inner.push_back(pi[p]);
+      src.push_back(p);
+    }
+    outer[j + 1] = static_cast<int>(inner.size());
+  }
+  diag.assign(static_cast<std::size_t>(n) * kLanes, 0.0);
+  values.assign(src.size() * kLanes, 0.0);
+}
+
+void batch_detail::LowerTriangle::gather(const double* pattern_values) {
+  for (int j = 0; j < n; ++j)
+    if (diag_src[j] >= 0)
+      std::copy_n(pattern_values + static_cast<std::size_t>(diag_src[j]) * kLanes, kLanes,
+                  diag.data() + static_cast<std::size_t>(j) * kLanes);
+  for (std::size_t p = 0; p < src.size(); ++p)
+    std::copy_n(pattern_values + static_cast<std::size_t>(src[p]) * kLanes, kLanes,
+                values.data() + p * kLanes);
+}
+
 void batch_symv(const SparseMatrix& pattern, const double* values, const double* x, double* y,
                 int cols) {
-  const int n = static_cast<int>(pattern.rows());
+  static thread_local batch_detail::LowerTriangle lower;
+  lower.split(pattern);
+  lower.gather(values);
+  const int n = lower.n;
   const auto& kern = kernels();
   const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
   for (int c = 0; c < cols; ++c)
-    kern.symv(n, pattern.outerIndexPtr(), pattern.innerIndexPtr(), values, x + c * stride,
-              y + c * stride);
+    kern.symv(n, lower.outer.data(), lower.inner.data(), lower.diag.data(), lower.values.data(),
+              x + c * stride, y + c * stride);
 }
 
 }  // namespace stiffmap::fem

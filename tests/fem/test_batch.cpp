@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fem/batch.hpp"
+#include "fem/batch_kernels.hpp"
 #include "fem/cholesky.hpp"
 #include "fem/eigen_solver.hpp"
 #include "fem/sturm.hpp"
@@ -437,6 +438,27 @@ TEST(BatchCertify, AgreesWithEigenSolver) {
   EXPECT_EQ(cert[4].status, Certification::CountMismatch);
   EXPECT_EQ(cert[4].found, 7);
   EXPECT_EQ(cert[4].expected, 6);
+}
+
+// The Lanczos convergence test's tridiagonal eigen solve: Eigen's eigenvalues and the last row of
+// its eigenvectors, bit for bit, on random tridiagonals and on ones with (near-)equal entries.
+TEST(BatchLanczos, TridiagonalLastRowIsEigens) {
+  for (int m : {1, 2, 3, 7, 15, 30, 60}) {
+    for (int kind = 0; kind < 3; ++kind) {
+      Eigen::VectorXd diag(m), sub(std::max(m - 1, 0));
+      for (int i = 0; i < m; ++i) diag[i] = kind == 1 ? 2.0 : std::sin(1.3 * i + m) + 0.5 * kind;
+      for (int i = 0; i + 1 < m; ++i)
+        sub[i] = kind == 2 ? 1e-9 * std::cos(i) : std::cos(0.7 * i + m) + 1e-3;
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+      eig.computeFromTridiagonal(diag, sub, Eigen::ComputeEigenvectors);
+      ASSERT_EQ(eig.info(), Eigen::Success);
+      Eigen::VectorXd d = diag, s = sub, last;
+      ASSERT_TRUE(batch_detail::tridiagonal_last_row(d, s, last));
+      const Eigen::VectorXd ref = eig.eigenvectors().row(m - 1).transpose();
+      EXPECT_EQ(std::memcmp(d.data(), eig.eigenvalues().data(), sizeof(double) * m), 0) << m;
+      EXPECT_EQ(std::memcmp(last.data(), ref.data(), sizeof(double) * m), 0) << m << " " << kind;
+    }
+  }
 }
 
 // Every result byte for byte, per lane, so that ISAs and lane neighbours can be compared.
