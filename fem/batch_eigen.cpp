@@ -15,16 +15,39 @@ namespace stiffmap::fem {
 
 namespace batch_detail {
 
-// A step's rotations act on each row of Q alone: the last row costs O(m) a step, Q O(m^2).
-bool tridiagonal_last_row(Eigen::VectorXd& diag, Eigen::VectorXd& sub, Eigen::VectorXd& last) {
-  const Eigen::Index n = diag.size();
-  last.setZero(n);
-  last[n - 1] = 1.0;
-  Eigen::Index end = n - 1, start = 0, iter = 0;
-  const double zero = std::numeric_limits<double>::min();
-  const double precision_inv = 1.0 / std::numeric_limits<double>::epsilon();
-  constexpr Eigen::Index max_iterations = 30;
-  while (end > 0) {
+void TridiagonalQr::reset(double* d, double* s, Eigen::Index size, double* last_row,
+                          double* full_q) {
+  diag = d;
+  sub = s;
+  n = size;
+  last = last_row;
+  q = full_q;
+  start = 0;
+  end = n - 1;
+  iter = 0;
+  phase = Phase::Scan;
+  if (last) {
+    std::fill(last, last + n, 0.0);
+    last[n - 1] = 1.0;
+  }
+  if (q) {
+    std::fill(q, q + n * n, 0.0);
+    for (Eigen::Index i = 0; i < n; ++i) q[i * n + i] = 1.0;
+  }
+}
+
+void TridiagonalQr::step() {
+  if (phase == Phase::Sweep) {
+    if (k < end && z != 0.0) {
+      rotate();
+      return;
+    }
+    phase = Phase::Scan;
+  }
+  // The top of Eigen's loop: deflation, the unreduced block at the end, the Wilkinson shift.
+  if (end > 0) {
+    const double zero = std::numeric_limits<double>::min();
+    const double precision_inv = 1.0 / std::numeric_limits<double>::epsilon();
     for (Eigen::Index i = start; i < end; ++i) {
       if (std::abs(sub[i]) < zero) {
         sub[i] = 0.0;
@@ -34,62 +57,104 @@ bool tridiagonal_last_row(Eigen::VectorXd& diag, Eigen::VectorXd& sub, Eigen::Ve
       }
     }
     while (end > 0 && sub[end - 1] == 0.0) end--;
-    if (end <= 0) break;
-    if (++iter > max_iterations * n) return false;
-    start = end - 1;
-    while (start > 0 && sub[start - 1] != 0) start--;
-    const double td = (diag[end - 1] - diag[end]) * 0.5;
-    const double e = sub[end - 1];
-    double mu = diag[end];
-    if (td == 0.0) {
-      mu -= std::abs(e);
-    } else if (e != 0.0) {
-      const double e2 = e * e;
-      const double h = Eigen::numext::hypot(td, e);
-      if (e2 == 0.0)
-        mu -= e / ((td + (td > 0.0 ? h : -h)) / e);
-      else
-        mu -= e2 / (td + (td > 0.0 ? h : -h));
-    }
-    double x = diag[start] - mu;
-    double z = sub[start];
-    for (Eigen::Index k = start; k < end && z != 0.0; ++k) {
-      Eigen::JacobiRotation<double> rot;
-      rot.makeGivens(x, z);
-      const double c = rot.c(), s = rot.s();
-      const double sdk = s * diag[k] + c * sub[k];
-      const double dkp1 = s * sub[k] + c * diag[k + 1];
-      diag[k] = c * (c * diag[k] - s * sub[k]) - s * (c * sub[k] - s * diag[k + 1]);
-      diag[k + 1] = s * sdk + c * dkp1;
-      sub[k] = c * sdk - s * dkp1;
-      if (k > start) sub[k - 1] = c * sub[k - 1] - s * z;
-      x = sub[k];
-      if (k < end - 1) {
-        z = -s * sub[k + 1];
-        sub[k + 1] = c * sub[k + 1];
-      }
-      // Q = Q G on the last row of Q.
-      const double qk = last[k], qk1 = last[k + 1];
-      last[k] = c * qk + (-s) * qk1;
-      last[k + 1] = -(-s) * qk + c * qk1;
+  }
+  if (end <= 0) {
+    sort();
+    phase = Phase::Done;
+    return;
+  }
+  constexpr Eigen::Index max_iterations = 30;  // SelfAdjointEigenSolver::m_maxIterations
+  if (++iter > max_iterations * n) {
+    phase = Phase::Failed;
+    return;
+  }
+  start = end - 1;
+  while (start > 0 && sub[start - 1] != 0) start--;
+  const double td = (diag[end - 1] - diag[end]) * 0.5;
+  const double e = sub[end - 1];
+  double mu = diag[end];
+  if (td == 0.0) {
+    mu -= std::abs(e);
+  } else if (e != 0.0) {
+    const double e2 = e * e;
+    const double h = Eigen::numext::hypot(td, e);
+    if (e2 == 0.0)
+      mu -= e / ((td + (td > 0.0 ? h : -h)) / e);
+    else
+      mu -= e2 / (td + (td > 0.0 ? h : -h));
+  }
+  x = diag[start] - mu;
+  z = sub[start];
+  k = start;
+  phase = Phase::Sweep;
+}
+
+void TridiagonalQr::rotate() {
+  Eigen::JacobiRotation<double> rot;
+  rot.makeGivens(x, z);
+  const double c = rot.c(), s = rot.s();
+  const double sdk = s * diag[k] + c * sub[k];
+  const double dkp1 = s * sub[k] + c * diag[k + 1];
+  diag[k] = c * (c * diag[k] - s * sub[k]) - s * (c * sub[k] - s * diag[k + 1]);
+  diag[k + 1] = s * sdk + c * dkp1;
+  sub[k] = c * sdk - s * dkp1;
+  if (k > start) sub[k - 1] = c * sub[k - 1] - s * z;
+  x = sub[k];
+  if (k < end - 1) {
+    z = -s * sub[k + 1];
+    sub[k + 1] = c * sub[k + 1];
+  }
+  // Q = Q G as Eigen's applyOnTheRight(k, k + 1, rot).
+  if (last) {
+    const double a = last[k], b = last[k + 1];
+    last[k] = c * a + (-s) * b;
+    last[k + 1] = -(-s) * a + c * b;
+  }
+  if (q) {
+    double* qa = q + k * n;
+    double* qb = qa + n;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double a = qa[i], b = qb[i];
+      qa[i] = c * a + (-s) * b;
+      qb[i] = -(-s) * a + c * b;
     }
   }
+  ++k;
+}
+
+void TridiagonalQr::sort() {
   for (Eigen::Index i = 0; i + 1 < n; ++i) {
-    Eigen::Index k = 0;
-    diag.segment(i, n - i).minCoeff(&k);
-    if (k > 0) {
-      std::swap(diag[i], diag[k + i]);
-      std::swap(last[i], last[k + i]);
+    Eigen::Index m = i;
+    for (Eigen::Index j = i + 1; j < n; ++j)
+      if (diag[j] < diag[m]) m = j;
+    if (m == i) continue;
+    std::swap(diag[i], diag[m]);
+    if (last) std::swap(last[i], last[m]);
+    if (q) std::swap_ranges(q + i * n, q + (i + 1) * n, q + m * n);
+  }
+}
+
+// Round robin, one shift or one rotation of each problem in turn: their chains of dependent
+// divisions and square roots overlap in the core (a problem alone is latency-bound).
+void solve_tridiagonals(TridiagonalQr* problems, int count) {
+  for (bool busy = true; busy;) {
+    busy = false;
+    for (int i = 0; i < count; ++i) {
+      TridiagonalQr& p = problems[i];
+      if (p.phase == TridiagonalQr::Phase::Done || p.phase == TridiagonalQr::Phase::Failed)
+        continue;
+      p.step();
+      busy = true;
     }
   }
-  return true;
 }
 
 }  // namespace batch_detail
 
 using batch_detail::Buffer;
 using batch_detail::kernels;
-using batch_detail::tridiagonal_last_row;
+using batch_detail::solve_tridiagonals;
+using batch_detail::TridiagonalQr;
 
 namespace {
 
@@ -100,9 +165,9 @@ struct LanczosWork {
   Buffer V, w, a, b, x, alpha, beta, h;
   batch_detail::LowerTriangle mass;
   Eigen::VectorXd random;
-  Eigen::VectorXd diag, sub, theta_all, sub_work, last;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tridiag;
-  std::vector<int> order;
+  PerLane<Eigen::VectorXd> tdiag, tsub, last;
+  PerLane<Eigen::MatrixXd> S;
+  PerLane<std::vector<int>> order;
   PerLane<Eigen::MatrixXd> Y;
   PerLane<Eigen::VectorXd> theta;
 };
@@ -245,54 +310,72 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
       w_norm[l] = std::sqrt(w_norm[l]);
     }
     const int m = j + 1;
-    for (int l = 0; l < kLanes; ++l) {
-      if (!(active >> l & 1)) continue;
-      const int k = num[l];
-      if (m >= ncv[l] && ((m - ncv[l]) % 2 == 0 || m == max_dim[l])) {
-        ws.diag.resize(m);
-        ws.sub.resize(m - 1);
-        for (int i = 0; i < m; ++i) ws.diag[i] = ws.alpha[idx(i, l)];
-        for (int i = 0; i + 1 < m; ++i) ws.sub[i] = ws.beta[idx(i, l)];
-        ws.theta_all = ws.diag;
-        ws.sub_work = ws.sub;
-        if (!tridiagonal_last_row(ws.theta_all, ws.sub_work, ws.last)) {
-          active &= ~(LaneMask{1} << l);
-          continue;
-        }
-        const Eigen::VectorXd& theta = ws.theta_all;
-        std::vector<int>& order = ws.order;
-        order.resize(m);
-        std::iota(order.begin(), order.end(), 0);
-        std::partial_sort(order.begin(), order.begin() + k, order.end(),
-                          [&](int x, int y) { return std::abs(theta[x]) > std::abs(theta[y]); });
-        bool converged = true;
-        for (int i = 0; i < k && converged; ++i) {
-          const double t = theta[order[i]];
-          converged = std::abs(ws.last[order[i]]) * beta_j[l] <
-                      options.tolerance * std::max(eps23, std::abs(t));
-        }
-        if (converged) {
-          // Once per lane: the whole eigenvector matrix, by Eigen (the same QR steps).
-          ws.tridiag.computeFromTridiagonal(ws.diag, ws.sub, Eigen::ComputeEigenvectors);
-          if (ws.tridiag.info() != Eigen::Success) {
-            active &= ~(LaneMask{1} << l);
-            continue;
-          }
-          const Eigen::MatrixXd& S = ws.tridiag.eigenvectors();
-          ws.Y[l].resize(m, k);
-          ws.theta[l].resize(k);
-          for (int i = 0; i < k; ++i) {
-            ws.Y[l].col(i) = S.col(order[i]);
-            ws.theta[l][i] = ws.tridiag.eigenvalues()[order[i]];
-          }
-          found_at[l] = m;
-          pending |= LaneMask{1} << l;
-          active &= ~(LaneMask{1} << l);
-          continue;
-        }
+    // The convergence test of the lanes due for one, their tridiagonal eigen solves interleaved.
+    TridiagonalQr problems[kLanes];
+    int tested[kLanes], count = 0;
+    auto solve = [&](bool vectors) {
+      for (int t = 0; t < count; ++t) {
+        const int l = tested[t];
+        ws.tdiag[l].resize(m);
+        ws.tsub[l].resize(std::max(m - 1, 1));
+        for (int i = 0; i < m; ++i) ws.tdiag[l][i] = ws.alpha[idx(i, l)];
+        for (int i = 0; i + 1 < m; ++i) ws.tsub[l][i] = ws.beta[idx(i, l)];
+        ws.last[l].resize(m);
+        if (vectors) ws.S[l].resize(m, m);
+        problems[t].reset(ws.tdiag[l].data(), ws.tsub[l].data(), m,
+                          vectors ? nullptr : ws.last[l].data(),
+                          vectors ? ws.S[l].data() : nullptr);
       }
-      if (m == max_dim[l] || !(beta_j[l] > breakdown * w_norm[l])) active &= ~(LaneMask{1} << l);
+      solve_tridiagonals(problems, count);
+    };
+    for (int l = 0; l < kLanes; ++l)
+      if ((active >> l & 1) && m >= ncv[l] && ((m - ncv[l]) % 2 == 0 || m == max_dim[l]))
+        tested[count++] = l;
+    solve(false);
+    LaneMask converged = 0;
+    for (int t = 0; t < count; ++t) {
+      const int l = tested[t];
+      if (problems[t].phase != TridiagonalQr::Phase::Done) {
+        active &= ~(LaneMask{1} << l);
+        continue;
+      }
+      const int k = num[l];
+      const Eigen::VectorXd& theta = ws.tdiag[l];
+      std::vector<int>& order = ws.order[l];
+      order.resize(m);
+      std::iota(order.begin(), order.end(), 0);
+      std::partial_sort(order.begin(), order.begin() + k, order.end(),
+                        [&](int x, int y) { return std::abs(theta[x]) > std::abs(theta[y]); });
+      bool ok = true;
+      for (int i = 0; i < k && ok; ++i) {
+        const double t = theta[order[i]];
+        ok = std::abs(ws.last[l][order[i]]) * beta_j[l] <
+             options.tolerance * std::max(eps23, std::abs(t));
+      }
+      if (ok) converged |= LaneMask{1} << l;
     }
+    // Once per lane: the eigenvectors, by the same QR steps (the same eigenvalues and order).
+    count = 0;
+    for (int l = 0; l < kLanes; ++l)
+      if (converged >> l & 1) tested[count++] = l;
+    solve(true);
+    for (int t = 0; t < count; ++t) {
+      const int l = tested[t];
+      active &= ~(LaneMask{1} << l);
+      if (problems[t].phase != TridiagonalQr::Phase::Done) continue;
+      const int k = num[l];
+      ws.Y[l].resize(m, k);
+      ws.theta[l].resize(k);
+      for (int i = 0; i < k; ++i) {
+        ws.Y[l].col(i) = ws.S[l].col(ws.order[l][i]);
+        ws.theta[l][i] = ws.tdiag[l][ws.order[l][i]];
+      }
+      found_at[l] = m;
+      pending |= LaneMask{1} << l;
+    }
+    for (int l = 0; l < kLanes; ++l)
+      if ((active >> l & 1) && (m == max_dim[l] || !(beta_j[l] > breakdown * w_norm[l])))
+        active &= ~(LaneMask{1} << l);
     if (m == dim) break;
     // The next basis vector; a lane that has stopped gets zeros, so its later products are zero.
     double on[kLanes];

@@ -4,6 +4,7 @@
 // [i * kLanes + l].
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 #include <new>
 #include <vector>
 
@@ -80,10 +81,29 @@ struct LowerTriangle {
 
 const Kernels& kernels();
 
-// Eigen's SelfAdjointEigenSolver::computeFromTridiagonal (the same QR steps, deflation and sort:
-// the same eigenvalues, ascending, in diag) keeping only the last row of the eigenvector matrix,
-// all the convergence test of the Lanczos iteration reads. sub is destroyed; false if no
-// convergence.
-bool tridiagonal_last_row(Eigen::VectorXd& diag, Eigen::VectorXd& sub, Eigen::VectorXd& last);
+// Eigen's SelfAdjointEigenSolver::computeFromTridiagonal as a resumable state: the same QR steps,
+// deflation and sort, so the same eigenvalues (ascending, in diag) and eigenvectors, kept either
+// as the whole matrix q (column major) or only as its last row, all the convergence test of the
+// Lanczos iteration reads (a step's rotations act on each row alone: O(m) a step, not O(m^2)).
+struct TridiagonalQr {
+  enum class Phase : std::uint8_t { Scan, Sweep, Done, Failed };
+  double* diag = nullptr;  // in: the diagonal; out: the eigenvalues
+  double* sub = nullptr;   // in: the subdiagonal; destroyed
+  double* last = nullptr;  // n, or null
+  double* q = nullptr;     // n x n, or null
+  Eigen::Index n = 0, start = 0, end = 0, iter = 0, k = 0;
+  double x = 0, z = 0;
+  Phase phase = Phase::Done;
+
+  void reset(double* d, double* s, Eigen::Index size, double* last_row, double* full_q);
+  void step();  // one shift or one rotation
+
+ private:
+  void rotate();
+  void sort();
+};
+
+// Runs the problems to their end, interleaved.
+void solve_tridiagonals(TridiagonalQr* problems, int count);
 
 }  // namespace stiffmap::fem::batch_detail

@@ -440,23 +440,44 @@ TEST(BatchCertify, AgreesWithEigenSolver) {
   EXPECT_EQ(cert[4].expected, 6);
 }
 
-// The Lanczos convergence test's tridiagonal eigen solve: Eigen's eigenvalues and the last row of
-// its eigenvectors, bit for bit, on random tridiagonals and on ones with (near-)equal entries.
-TEST(BatchLanczos, TridiagonalLastRowIsEigens) {
+// The Lanczos convergence test's tridiagonal eigen solves: Eigen's eigenvalues, eigenvectors and
+// the last row of these, bit for bit, on random tridiagonals and on ones with (near-)equal
+// entries, solved interleaved.
+TEST(BatchLanczos, TridiagonalSolvesAreEigens) {
   for (int m : {1, 2, 3, 7, 15, 30, 60}) {
-    for (int kind = 0; kind < 3; ++kind) {
-      Eigen::VectorXd diag(m), sub(std::max(m - 1, 0));
-      for (int i = 0; i < m; ++i) diag[i] = kind == 1 ? 2.0 : std::sin(1.3 * i + m) + 0.5 * kind;
-      for (int i = 0; i + 1 < m; ++i)
-        sub[i] = kind == 2 ? 1e-9 * std::cos(i) : std::cos(0.7 * i + m) + 1e-3;
+    std::vector<Eigen::VectorXd> diag, sub, d, s, last;
+    std::vector<Eigen::MatrixXd> q;
+    for (int kind = 0; kind < 3; ++kind)
+      for (bool vectors : {false, true}) {
+        diag.emplace_back(m);
+        sub.emplace_back(std::max(m - 1, 1));
+        for (int i = 0; i < m; ++i)
+          diag.back()[i] = kind == 1 ? 2.0 : std::sin(1.3 * i + m) + 0.5 * kind;
+        for (int i = 0; i + 1 < m; ++i)
+          sub.back()[i] = kind == 2 ? 1e-9 * std::cos(i) : std::cos(0.7 * i + m) + 1e-3;
+        d.push_back(diag.back());
+        s.push_back(sub.back());
+        last.emplace_back(vectors ? 0 : m);
+        q.emplace_back(vectors ? m : 0, vectors ? m : 0);
+      }
+    std::vector<batch_detail::TridiagonalQr> problems(d.size());
+    for (std::size_t p = 0; p < d.size(); ++p)
+      problems[p].reset(d[p].data(), s[p].data(), m, last[p].size() ? last[p].data() : nullptr,
+                        q[p].size() ? q[p].data() : nullptr);
+    batch_detail::solve_tridiagonals(problems.data(), static_cast<int>(problems.size()));
+    for (std::size_t p = 0; p < d.size(); ++p) {
+      ASSERT_EQ(problems[p].phase, batch_detail::TridiagonalQr::Phase::Done);
       Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
-      eig.computeFromTridiagonal(diag, sub, Eigen::ComputeEigenvectors);
+      eig.computeFromTridiagonal(diag[p], sub[p].head(m - 1), Eigen::ComputeEigenvectors);
       ASSERT_EQ(eig.info(), Eigen::Success);
-      Eigen::VectorXd d = diag, s = sub, last;
-      ASSERT_TRUE(batch_detail::tridiagonal_last_row(d, s, last));
-      const Eigen::VectorXd ref = eig.eigenvectors().row(m - 1).transpose();
-      EXPECT_EQ(std::memcmp(d.data(), eig.eigenvalues().data(), sizeof(double) * m), 0) << m;
-      EXPECT_EQ(std::memcmp(last.data(), ref.data(), sizeof(double) * m), 0) << m << " " << kind;
+      const Eigen::MatrixXd& S = eig.eigenvectors();
+      const Eigen::VectorXd ref = S.row(m - 1).transpose();
+      EXPECT_EQ(std::memcmp(d[p].data(), eig.eigenvalues().data(), sizeof(double) * m), 0) << m;
+      if (last[p].size()) {
+        EXPECT_EQ(std::memcmp(last[p].data(), ref.data(), sizeof(double) * m), 0) << m << " " << p;
+      } else {
+        EXPECT_EQ(std::memcmp(q[p].data(), S.data(), sizeof(double) * m * m), 0) << m << " " << p;
+      }
     }
   }
 }
