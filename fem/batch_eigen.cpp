@@ -110,15 +110,7 @@ void TridiagonalQr::rotate() {
     last[k] = c * a + (-s) * b;
     last[k + 1] = -(-s) * a + c * b;
   }
-  if (q) {
-    double* qa = q + k * n;
-    double* qb = qa + n;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double a = qa[i], b = qb[i];
-      qa[i] = c * a + (-s) * b;
-      qb[i] = -(-s) * a + c * b;
-    }
-  }
+  if (q) kernels().rotate(static_cast<int>(n), q + k * n, q + (k + 1) * n, c, s);
   ++k;
 }
 
@@ -149,11 +141,107 @@ void solve_tridiagonals(TridiagonalQr* problems, int count) {
   }
 }
 
+namespace {
+
+void sort_lane(TridiagonalLanes& t, int l) {
+  auto D = [&](int i) -> double& { return t.diag[i * kLanes + l]; };
+  auto R = [&](int i) -> double& { return t.last[i * kLanes + l]; };
+  for (int i = 0; i + 1 < t.m; ++i) {
+    int m = i;
+    for (int j = i + 1; j < t.m; ++j)
+      if (D(j) < D(m)) m = j;
+    if (m == i) continue;
+    std::swap(D(i), D(m));
+    std::swap(R(i), R(m));
+  }
+}
+
+// TridiagonalQr::step's top of the loop, for lane l.
+void scan_lane(TridiagonalLanes& t, int l) {
+  auto D = [&](int i) -> double& { return t.diag[i * kLanes + l]; };
+  auto E = [&](int i) -> double& { return t.sub[i * kLanes + l]; };
+  int& start = t.start[l];
+  int& end = t.end[l];
+  if (end > 0) {
+    const double zero = std::numeric_limits<double>::min();
+    const double precision_inv = 1.0 / std::numeric_limits<double>::epsilon();
+    for (int i = start; i < end; ++i) {
+      if (std::abs(E(i)) < zero) {
+        E(i) = 0.0;
+      } else {
+        const double scaled = precision_inv * E(i);
+        if (scaled * scaled <= std::abs(D(i)) + std::abs(D(i + 1))) E(i) = 0.0;
+      }
+    }
+    while (end > 0 && E(end - 1) == 0.0) end--;
+  }
+  if (end <= 0) {
+    sort_lane(t, l);
+    t.phase[l] = TridiagonalQr::Phase::Done;
+    return;
+  }
+  if (++t.iter[l] > 30 * t.m) {
+    t.phase[l] = TridiagonalQr::Phase::Failed;
+    return;
+  }
+  start = end - 1;
+  while (start > 0 && E(start - 1) != 0) start--;
+  const double td = (D(end - 1) - D(end)) * 0.5;
+  const double e = E(end - 1);
+  double mu = D(end);
+  if (td == 0.0) {
+    mu -= std::abs(e);
+  } else if (e != 0.0) {
+    const double e2 = e * e;
+    const double h = Eigen::numext::hypot(td, e);
+    if (e2 == 0.0)
+      mu -= e / ((td + (td > 0.0 ? h : -h)) / e);
+    else
+      mu -= e2 / (td + (td > 0.0 ? h : -h));
+  }
+  t.x[l] = D(start) - mu;
+  t.z[l] = E(start);
+  t.k[l] = start;
+  t.phase[l] = TridiagonalQr::Phase::Sweep;
+}
+
+}  // namespace
+
+void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes) {
+  using Phase = TridiagonalQr::Phase;
+  for (int l = 0; l < kLanes; ++l) {
+    t.phase[l] = (lanes >> l & 1) ? Phase::Scan : Phase::Done;
+    if (!(lanes >> l & 1)) continue;
+    t.start[l] = 0;
+    t.end[l] = t.m - 1;
+    t.iter[l] = 0;
+    for (int i = 0; i < t.m; ++i) t.last[i * kLanes + l] = i == t.m - 1 ? 1.0 : 0.0;
+  }
+  const auto& kern = kernels();
+  for (;;) {
+    double on[kLanes];
+    bool any = false;
+    for (int l = 0; l < kLanes; ++l) {
+      const auto sweeping = [&] {
+        return t.phase[l] == Phase::Sweep && t.k[l] < t.end[l] && t.z[l] != 0.0;
+      };
+      if (t.phase[l] == Phase::Sweep && !sweeping()) t.phase[l] = Phase::Scan;
+      if (t.phase[l] == Phase::Scan) scan_lane(t, l);
+      on[l] = sweeping() ? 1.0 : 0.0;
+      any = any || on[l] != 0.0;
+    }
+    if (!any) break;
+    kern.rotate_lanes(t, on);
+  }
+}
+
 }  // namespace batch_detail
 
 using batch_detail::Buffer;
 using batch_detail::kernels;
+using batch_detail::solve_tridiagonal_lanes;
 using batch_detail::solve_tridiagonals;
+using batch_detail::TridiagonalLanes;
 using batch_detail::TridiagonalQr;
 
 namespace {
@@ -162,7 +250,7 @@ std::size_t idx(int i, int l) { return static_cast<std::size_t>(i) * kLanes + l;
 
 // Per-thread workspace of batch_lanczos, grown as needed: no allocation once warm.
 struct LanczosWork {
-  Buffer V, w, a, b, x, alpha, beta, h;
+  Buffer V, w, a, b, x, alpha, beta, h, qr_diag, qr_sub, qr_last;
   batch_detail::LowerTriangle mass;
   Eigen::VectorXd random;
   PerLane<Eigen::VectorXd> tdiag, tsub, last;
@@ -312,35 +400,52 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
     const int m = j + 1;
     // The convergence test of the lanes due for one, their tridiagonal eigen solves interleaved.
     TridiagonalQr problems[kLanes];
-    int tested[kLanes], count = 0;
-    auto solve = [&](bool vectors) {
+    int tested[kLanes];
+    auto eigenvectors = [&](int count) {
       for (int t = 0; t < count; ++t) {
         const int l = tested[t];
         ws.tdiag[l].resize(m);
         ws.tsub[l].resize(std::max(m - 1, 1));
         for (int i = 0; i < m; ++i) ws.tdiag[l][i] = ws.alpha[idx(i, l)];
         for (int i = 0; i + 1 < m; ++i) ws.tsub[l][i] = ws.beta[idx(i, l)];
-        ws.last[l].resize(m);
-        if (vectors) ws.S[l].resize(m, m);
-        problems[t].reset(ws.tdiag[l].data(), ws.tsub[l].data(), m,
-                          vectors ? nullptr : ws.last[l].data(),
-                          vectors ? ws.S[l].data() : nullptr);
+        ws.S[l].resize(m, m);
+        problems[t].reset(ws.tdiag[l].data(), ws.tsub[l].data(), m, nullptr, ws.S[l].data());
       }
       solve_tridiagonals(problems, count);
     };
+    LaneMask due = 0;
     for (int l = 0; l < kLanes; ++l)
       if ((active >> l & 1) && m >= ncv[l] && ((m - ncv[l]) % 2 == 0 || m == max_dim[l]))
-        tested[count++] = l;
-    solve(false);
+        due |= LaneMask{1} << l;
+    TridiagonalLanes lanes;
+    if (due) {
+      const std::size_t rows = static_cast<std::size_t>(m) * kLanes;
+      grow(ws.qr_diag, rows);
+      grow(ws.qr_sub, rows);
+      grow(ws.qr_last, rows);
+      std::copy_n(ws.alpha.data(), rows, ws.qr_diag.data());
+      std::copy_n(ws.beta.data(), rows, ws.qr_sub.data());
+      lanes.m = m;
+      lanes.diag = ws.qr_diag.data();
+      lanes.sub = ws.qr_sub.data();
+      lanes.last = ws.qr_last.data();
+      solve_tridiagonal_lanes(lanes, due);
+    }
     LaneMask converged = 0;
-    for (int t = 0; t < count; ++t) {
-      const int l = tested[t];
-      if (problems[t].phase != TridiagonalQr::Phase::Done) {
+    for (int l = 0; l < kLanes; ++l) {
+      if (!(due >> l & 1)) continue;
+      if (lanes.phase[l] != TridiagonalQr::Phase::Done) {
         active &= ~(LaneMask{1} << l);
         continue;
       }
       const int k = num[l];
-      const Eigen::VectorXd& theta = ws.tdiag[l];
+      Eigen::VectorXd& theta = ws.tdiag[l];
+      theta.resize(m);
+      ws.last[l].resize(m);
+      for (int i = 0; i < m; ++i) {
+        theta[i] = ws.qr_diag[idx(i, l)];
+        ws.last[l][i] = ws.qr_last[idx(i, l)];
+      }
       std::vector<int>& order = ws.order[l];
       order.resize(m);
       std::iota(order.begin(), order.end(), 0);
@@ -355,10 +460,10 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
       if (ok) converged |= LaneMask{1} << l;
     }
     // Once per lane: the eigenvectors, by the same QR steps (the same eigenvalues and order).
-    count = 0;
+    int count = 0;
     for (int l = 0; l < kLanes; ++l)
       if (converged >> l & 1) tested[count++] = l;
-    solve(true);
+    eigenvectors(count);
     for (int t = 0; t < count; ++t) {
       const int l = tested[t];
       active &= ~(LaneMask{1} << l);

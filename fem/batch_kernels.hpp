@@ -42,6 +42,8 @@ struct Schedule {
   std::vector<int> r_beg, r_col, r_pos;
 };
 
+struct TridiagonalLanes;
+
 struct Kernels {
   const char* name;
   // lx, d, adiag (C_kk), sqrt_d: the factor; y: n x kLanes workspace, zero on entry and exit.
@@ -63,6 +65,10 @@ struct Kernels {
   void (*divide_masked)(int n, const double* w, const double* beta, const double* on, double* out);
   // x += y_l v in the lanes with on_l != 0; the others keep their bits.
   void (*accumulate_masked)(int n, const double* v, const double* y, const double* on, double* x);
+  // Columns a, b of n: Eigen's applyOnTheRight of the Givens rotation (c, s) on them.
+  void (*rotate)(int n, double* a, double* b, double c, double s);
+  // One QR rotation (TridiagonalQr's) in each lane of t with on_l != 0.
+  void (*rotate_lanes)(TridiagonalLanes& t, const double* on);
 };
 
 // The lower triangle of a compressed column pattern (full or lower storage) apart: the
@@ -105,5 +111,21 @@ struct TridiagonalQr {
 
 // Runs the problems to their end, interleaved.
 void solve_tridiagonals(TridiagonalQr* problems, int count);
+
+// kLanes problems of one size m in SoA (value i of lane l at [i * kLanes + l]), by the steps of
+// TridiagonalQr with the last row only: the shifts and deflation lane by lane, the rotations
+// (nearly all the work) in every lane at once.
+struct TridiagonalLanes {
+  int m = 0;
+  double* diag = nullptr;  // m x kLanes: in, the diagonals; out, the eigenvalues ascending
+  double* sub = nullptr;   // max(m - 1, 1) x kLanes, destroyed
+  double* last = nullptr;  // m x kLanes, out: the last rows of the eigenvectors
+  int start[kLanes] = {}, end[kLanes] = {}, k[kLanes] = {}, iter[kLanes] = {};
+  double x[kLanes] = {}, z[kLanes] = {};
+  TridiagonalQr::Phase phase[kLanes] = {};
+};
+
+// Solves the lanes in `lanes`; the others end Done untouched. Phase Failed: no convergence.
+void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes);
 
 }  // namespace stiffmap::fem::batch_detail

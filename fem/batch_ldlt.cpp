@@ -257,6 +257,79 @@ struct Bits {
   }
 }
 
+[[gnu::always_inline]] inline void rotate_body(int n, double* __restrict a, double* __restrict b,
+                                               double c, double s) {
+  for (int i = 0; i < n; ++i) {
+    const double x = a[i], y = b[i];
+    a[i] = c * x + (-s) * y;
+    b[i] = -(-s) * x + c * y;
+  }
+}
+
+// TridiagonalQr::rotate in every lane: Eigen's makeGivens(x, z) with z != 0 (its p == 0 case
+// gives the bits of its |p| <= |q| case), then the bulge chase and the last row.
+[[gnu::always_inline]] inline void rotate_lanes_body(TridiagonalLanes& t, const double* on) {
+  int kk[kLanes], lo[kLanes], hi[kLanes];
+  Lanes x, z, dk, dk1, ek, ekm1, ekp1, rk, rk1;
+  for (int l = 0; l < kLanes; ++l) {
+    const bool active = on[l] != 0.0;
+    kk[l] = active ? t.k[l] : 0;
+    lo[l] = active && kk[l] > t.start[l] ? kk[l] - 1 : kk[l];
+    hi[l] = active && kk[l] < t.end[l] - 1 ? kk[l] + 1 : kk[l];
+    x.v[l] = active ? t.x[l] : 1.0;
+    z.v[l] = active ? t.z[l] : 1.0;
+  }
+  for (int l = 0; l < kLanes; ++l) {
+    dk.v[l] = t.diag[kk[l] * kLanes + l];
+    dk1.v[l] = t.diag[(kk[l] + 1) * kLanes + l];
+    ek.v[l] = t.sub[kk[l] * kLanes + l];
+    ekm1.v[l] = t.sub[lo[l] * kLanes + l];
+    ekp1.v[l] = t.sub[hi[l] * kLanes + l];
+    rk.v[l] = t.last[kk[l] * kLanes + l];
+    rk1.v[l] = t.last[(kk[l] + 1) * kLanes + l];
+  }
+  Lanes c, s, nd, nd1, ne, nem1, nz, nep1, nr, nr1;
+  for (int l = 0; l < kLanes; ++l) {
+    const double p = x.v[l], q = z.v[l];
+    const bool big = std::abs(p) > std::abs(q);
+    const double tq = (big ? q : p) / (big ? p : q);
+    double u = std::sqrt(1.0 + tq * tq);
+    u = (big ? p : q) < 0.0 ? -u : u;
+    const double r = 1.0 / u;
+    c.v[l] = big ? r : tq * r;
+    s.v[l] = big ? -(tq * r) : -r;
+  }
+  for (int l = 0; l < kLanes; ++l) {
+    const double cl = c.v[l], sl = s.v[l];
+    const double sdk = sl * dk.v[l] + cl * ek.v[l];
+    const double dkp1 = sl * ek.v[l] + cl * dk1.v[l];
+    nd.v[l] = cl * (cl * dk.v[l] - sl * ek.v[l]) - sl * (cl * ek.v[l] - sl * dk1.v[l]);
+    nd1.v[l] = sl * sdk + cl * dkp1;
+    ne.v[l] = cl * sdk - sl * dkp1;
+    nem1.v[l] = cl * ekm1.v[l] - sl * z.v[l];
+    nz.v[l] = -sl * ekp1.v[l];
+    nep1.v[l] = cl * ekp1.v[l];
+    nr.v[l] = cl * rk.v[l] + (-sl) * rk1.v[l];
+    nr1.v[l] = -(-sl) * rk.v[l] + cl * rk1.v[l];
+  }
+  for (int l = 0; l < kLanes; ++l) {
+    if (on[l] == 0.0) continue;
+    const int k = kk[l];
+    t.diag[k * kLanes + l] = nd.v[l];
+    t.diag[(k + 1) * kLanes + l] = nd1.v[l];
+    t.sub[k * kLanes + l] = ne.v[l];
+    if (k > t.start[l]) t.sub[(k - 1) * kLanes + l] = nem1.v[l];
+    t.x[l] = ne.v[l];
+    if (k < t.end[l] - 1) {
+      t.z[l] = nz.v[l];
+      t.sub[(k + 1) * kLanes + l] = nep1.v[l];
+    }
+    t.last[k * kLanes + l] = nr.v[l];
+    t.last[(k + 1) * kLanes + l] = nr1.v[l];
+    t.k[l] = k + 1;
+  }
+}
+
 // The same bodies compiled three times; a table per instruction set.
 #define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX)                                                      \
   ATTR void factorize_##SUFFIX(const Schedule& s, const double* k, const double* m,               \
@@ -280,6 +353,12 @@ struct Bits {
   ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* diag,          \
                           const double* values, const double* x, double* y) {                     \
     symv_body(n, outer, inner, diag, values, x, y);                                               \
+  }                                                                                               \
+  ATTR void rotate_##SUFFIX(int n, double* a, double* b, double c, double s) {                    \
+    rotate_body(n, a, b, c, s);                                                                   \
+  }                                                                                               \
+  ATTR void rotate_lanes_##SUFFIX(TridiagonalLanes& t, const double* on) {                        \
+    rotate_lanes_body(t, on);                                                                     \
   }                                                                                               \
   ATTR void divide_masked_##SUFFIX(int n, const double* w, const double* beta, const double* on,  \
                                    double* out) {                                                 \
@@ -310,7 +389,9 @@ struct Bits {
                                      axpy_##SUFFIX,                                               \
                                      orthogonalize_##SUFFIX,                                      \
                                      divide_masked_##SUFFIX,                                      \
-                                     accumulate_masked_##SUFFIX};
+                                     accumulate_masked_##SUFFIX,                                  \
+                                     rotate_##SUFFIX,                                             \
+                                     rotate_lanes_##SUFFIX};
 
 #if defined(__clang__)
 #define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq"), min_vector_width(512)))

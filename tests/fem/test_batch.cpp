@@ -482,6 +482,50 @@ TEST(BatchLanczos, TridiagonalSolvesAreEigens) {
   }
 }
 
+// The same, kLanes problems of one size in SoA with the rotations of all lanes at once, on every
+// instruction set.
+TEST(BatchLanczos, TridiagonalLanesAreEigens) {
+  const std::string before = batch_isa();
+  for (const std::string& isa : isas()) {
+    ASSERT_TRUE(set_batch_isa(isa.c_str()));
+    for (int m : {1, 2, 3, 7, 15, 30, 60}) {
+      std::vector<double> diag(m * kLanes), sub(std::max(m - 1, 1) * kLanes), last(m * kLanes);
+      for (int l = 0; l < kLanes; ++l) {
+        for (int i = 0; i < m; ++i)
+          diag[i * kLanes + l] = l == 1 ? 2.0 : std::sin(1.3 * i + m + l) + 0.1 * l;
+        for (int i = 0; i + 1 < m; ++i)
+          sub[i * kLanes + l] = l == 2 ? 1e-9 * std::cos(i) : std::cos(0.7 * i + m * l) + 1e-3;
+      }
+      const std::vector<double> diag0 = diag, sub0 = sub;
+      batch_detail::TridiagonalLanes t;
+      t.m = m;
+      t.diag = diag.data();
+      t.sub = sub.data();
+      t.last = last.data();
+      batch_detail::solve_tridiagonal_lanes(t, kAllLanes & ~(LaneMask{1} << 6));
+      for (int l = 0; l < kLanes; ++l) {
+        Eigen::VectorXd d(m), e(std::max(m - 1, 0));
+        for (int i = 0; i < m; ++i) d[i] = diag0[i * kLanes + l];
+        for (int i = 0; i + 1 < m; ++i) e[i] = sub0[i * kLanes + l];
+        if (l == 6) {  // not asked for: untouched
+          EXPECT_EQ(t.phase[l], batch_detail::TridiagonalQr::Phase::Done);
+          for (int i = 0; i < m; ++i) EXPECT_EQ(diag[i * kLanes + l], d[i]);
+          continue;
+        }
+        ASSERT_EQ(t.phase[l], batch_detail::TridiagonalQr::Phase::Done);
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+        eig.computeFromTridiagonal(d, e, Eigen::ComputeEigenvectors);
+        for (int i = 0; i < m; ++i) {
+          EXPECT_EQ(diag[i * kLanes + l], eig.eigenvalues()[i]) << isa << " m " << m << " " << l;
+          EXPECT_EQ(last[i * kLanes + l], eig.eigenvectors()(m - 1, i))
+              << isa << " m " << m << " lane " << l << " i " << i;
+        }
+      }
+    }
+  }
+  set_batch_isa(before.c_str());
+}
+
 // Every result byte for byte, per lane, so that ISAs and lane neighbours can be compared.
 std::vector<double> fingerprint(const Batch& b, const std::vector<int>& lanes_of, int bays) {
   (void)bays;
