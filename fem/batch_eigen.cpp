@@ -15,132 +15,6 @@ namespace stiffmap::fem {
 
 namespace batch_detail {
 
-void TridiagonalQr::reset(double* d, double* s, Eigen::Index size, double* last_row,
-                          double* full_q) {
-  diag = d;
-  sub = s;
-  n = size;
-  last = last_row;
-  q = full_q;
-  start = 0;
-  end = n - 1;
-  iter = 0;
-  phase = Phase::Scan;
-  if (last) {
-    std::fill(last, last + n, 0.0);
-    last[n - 1] = 1.0;
-  }
-  if (q) {
-    std::fill(q, q + n * n, 0.0);
-    for (Eigen::Index i = 0; i < n; ++i) q[i * n + i] = 1.0;
-  }
-}
-
-void TridiagonalQr::step() {
-  if (phase == Phase::Sweep) {
-    if (k < end && z != 0.0) {
-      rotate();
-      return;
-    }
-    phase = Phase::Scan;
-  }
-  // The top of Eigen's loop: deflation, the unreduced block at the end, the Wilkinson shift.
-  if (end > 0) {
-    const double zero = std::numeric_limits<double>::min();
-    const double precision_inv = 1.0 / std::numeric_limits<double>::epsilon();
-    for (Eigen::Index i = start; i < end; ++i) {
-      if (std::abs(sub[i]) < zero) {
-        sub[i] = 0.0;
-      } else {
-        const double scaled = precision_inv * sub[i];
-        if (scaled * scaled <= std::abs(diag[i]) + std::abs(diag[i + 1])) sub[i] = 0.0;
-      }
-    }
-    while (end > 0 && sub[end - 1] == 0.0) end--;
-  }
-  if (end <= 0) {
-    sort();
-    phase = Phase::Done;
-    return;
-  }
-  constexpr Eigen::Index max_iterations = 30;  // SelfAdjointEigenSolver::m_maxIterations
-  if (++iter > max_iterations * n) {
-    phase = Phase::Failed;
-    return;
-  }
-  start = end - 1;
-  while (start > 0 && sub[start - 1] != 0) start--;
-  const double td = (diag[end - 1] - diag[end]) * 0.5;
-  const double e = sub[end - 1];
-  double mu = diag[end];
-  if (td == 0.0) {
-    mu -= std::abs(e);
-  } else if (e != 0.0) {
-    const double e2 = e * e;
-    const double h = Eigen::numext::hypot(td, e);
-    if (e2 == 0.0)
-      mu -= e / ((td + (td > 0.0 ? h : -h)) / e);
-    else
-      mu -= e2 / (td + (td > 0.0 ? h : -h));
-  }
-  x = diag[start] - mu;
-  z = sub[start];
-  k = start;
-  phase = Phase::Sweep;
-}
-
-void TridiagonalQr::rotate() {
-  Eigen::JacobiRotation<double> rot;
-  rot.makeGivens(x, z);
-  const double c = rot.c(), s = rot.s();
-  const double sdk = s * diag[k] + c * sub[k];
-  const double dkp1 = s * sub[k] + c * diag[k + 1];
-  diag[k] = c * (c * diag[k] - s * sub[k]) - s * (c * sub[k] - s * diag[k + 1]);
-  diag[k + 1] = s * sdk + c * dkp1;
-  sub[k] = c * sdk - s * dkp1;
-  if (k > start) sub[k - 1] = c * sub[k - 1] - s * z;
-  x = sub[k];
-  if (k < end - 1) {
-    z = -s * sub[k + 1];
-    sub[k + 1] = c * sub[k + 1];
-  }
-  // Q = Q G as Eigen's applyOnTheRight(k, k + 1, rot).
-  if (last) {
-    const double a = last[k], b = last[k + 1];
-    last[k] = c * a + (-s) * b;
-    last[k + 1] = -(-s) * a + c * b;
-  }
-  if (q) kernels().rotate(static_cast<int>(n), q + k * n, q + (k + 1) * n, c, s);
-  ++k;
-}
-
-void TridiagonalQr::sort() {
-  for (Eigen::Index i = 0; i + 1 < n; ++i) {
-    Eigen::Index m = i;
-    for (Eigen::Index j = i + 1; j < n; ++j)
-      if (diag[j] < diag[m]) m = j;
-    if (m == i) continue;
-    std::swap(diag[i], diag[m]);
-    if (last) std::swap(last[i], last[m]);
-    if (q) std::swap_ranges(q + i * n, q + (i + 1) * n, q + m * n);
-  }
-}
-
-// Round robin, one shift or one rotation of each problem in turn: their chains of dependent
-// divisions and square roots overlap in the core (a problem alone is latency-bound).
-void solve_tridiagonals(TridiagonalQr* problems, int count) {
-  for (bool busy = true; busy;) {
-    busy = false;
-    for (int i = 0; i < count; ++i) {
-      TridiagonalQr& p = problems[i];
-      if (p.phase == TridiagonalQr::Phase::Done || p.phase == TridiagonalQr::Phase::Failed)
-        continue;
-      p.step();
-      busy = true;
-    }
-  }
-}
-
 namespace {
 
 void sort_lane(TridiagonalLanes& t, int l) {
@@ -153,10 +27,11 @@ void sort_lane(TridiagonalLanes& t, int l) {
     if (m == i) continue;
     std::swap(D(i), D(m));
     std::swap(R(i), R(m));
+    t.swaps[l].emplace_back(i, m);
   }
 }
 
-// TridiagonalQr::step's top of the loop, for lane l.
+// The top of Eigen's loop for lane l: deflation, the unreduced block at the end, the shift.
 void scan_lane(TridiagonalLanes& t, int l) {
   auto D = [&](int i) -> double& { return t.diag[i * kLanes + l]; };
   auto E = [&](int i) -> double& { return t.sub[i * kLanes + l]; };
@@ -177,11 +52,11 @@ void scan_lane(TridiagonalLanes& t, int l) {
   }
   if (end <= 0) {
     sort_lane(t, l);
-    t.phase[l] = TridiagonalQr::Phase::Done;
+    t.phase[l] = TridiagonalLanes::Phase::Done;
     return;
   }
-  if (++t.iter[l] > 30 * t.m) {
-    t.phase[l] = TridiagonalQr::Phase::Failed;
+  if (++t.iter[l] > 30 * t.m) {  // SelfAdjointEigenSolver::m_maxIterations * n
+    t.phase[l] = TridiagonalLanes::Phase::Failed;
     return;
   }
   start = end - 1;
@@ -202,19 +77,21 @@ void scan_lane(TridiagonalLanes& t, int l) {
   t.x[l] = D(start) - mu;
   t.z[l] = E(start);
   t.k[l] = start;
-  t.phase[l] = TridiagonalQr::Phase::Sweep;
+  t.phase[l] = TridiagonalLanes::Phase::Sweep;
 }
 
 }  // namespace
 
 void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes) {
-  using Phase = TridiagonalQr::Phase;
+  using Phase = TridiagonalLanes::Phase;
   for (int l = 0; l < kLanes; ++l) {
     t.phase[l] = (lanes >> l & 1) ? Phase::Scan : Phase::Done;
     if (!(lanes >> l & 1)) continue;
     t.start[l] = 0;
     t.end[l] = t.m - 1;
     t.iter[l] = 0;
+    t.rotations[l].clear();
+    t.swaps[l].clear();
     for (int i = 0; i < t.m; ++i) t.last[i * kLanes + l] = i == t.m - 1 ? 1.0 : 0.0;
   }
   const auto& kern = kernels();
@@ -231,8 +108,22 @@ void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes) {
       any = any || on[l] != 0.0;
     }
     if (!any) break;
+    int k[kLanes];
+    std::copy_n(t.k, kLanes, k);
     kern.rotate_lanes(t, on);
+    for (int l = 0; l < kLanes; ++l)
+      if (on[l] != 0.0) t.rotations[l].push_back({k[l], t.c[l], t.s[l]});
   }
+}
+
+void tridiagonal_vectors(const TridiagonalLanes& t, int l, double* q) {
+  const int m = t.m;
+  std::fill(q, q + static_cast<std::ptrdiff_t>(m) * m, 0.0);
+  for (int i = 0; i < m; ++i) q[i * m + i] = 1.0;
+  const auto& kern = kernels();
+  for (const TridiagonalLanes::Rotation& r : t.rotations[l])
+    kern.rotate(m, q + r.k * m, q + (r.k + 1) * m, r.c, r.s);
+  for (const auto& [i, j] : t.swaps[l]) std::swap_ranges(q + i * m, q + (i + 1) * m, q + j * m);
 }
 
 }  // namespace batch_detail
@@ -240,9 +131,8 @@ void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes) {
 using batch_detail::Buffer;
 using batch_detail::kernels;
 using batch_detail::solve_tridiagonal_lanes;
-using batch_detail::solve_tridiagonals;
+using batch_detail::tridiagonal_vectors;
 using batch_detail::TridiagonalLanes;
-using batch_detail::TridiagonalQr;
 
 namespace {
 
@@ -253,7 +143,8 @@ struct LanczosWork {
   Buffer V, w, a, b, x, alpha, beta, h, qr_diag, qr_sub, qr_last;
   batch_detail::LowerTriangle mass;
   Eigen::VectorXd random;
-  PerLane<Eigen::VectorXd> tdiag, tsub, last;
+  batch_detail::TridiagonalLanes qr;
+  PerLane<Eigen::VectorXd> tdiag, last;
   PerLane<Eigen::MatrixXd> S;
   PerLane<std::vector<int>> order;
   PerLane<Eigen::MatrixXd> Y;
@@ -398,26 +289,12 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
       w_norm[l] = std::sqrt(w_norm[l]);
     }
     const int m = j + 1;
-    // The convergence test of the lanes due for one, their tridiagonal eigen solves interleaved.
-    TridiagonalQr problems[kLanes];
-    int tested[kLanes];
-    auto eigenvectors = [&](int count) {
-      for (int t = 0; t < count; ++t) {
-        const int l = tested[t];
-        ws.tdiag[l].resize(m);
-        ws.tsub[l].resize(std::max(m - 1, 1));
-        for (int i = 0; i < m; ++i) ws.tdiag[l][i] = ws.alpha[idx(i, l)];
-        for (int i = 0; i + 1 < m; ++i) ws.tsub[l][i] = ws.beta[idx(i, l)];
-        ws.S[l].resize(m, m);
-        problems[t].reset(ws.tdiag[l].data(), ws.tsub[l].data(), m, nullptr, ws.S[l].data());
-      }
-      solve_tridiagonals(problems, count);
-    };
+    // The convergence test of the lanes due for one, their tridiagonal eigen solves at once.
     LaneMask due = 0;
     for (int l = 0; l < kLanes; ++l)
       if ((active >> l & 1) && m >= ncv[l] && ((m - ncv[l]) % 2 == 0 || m == max_dim[l]))
         due |= LaneMask{1} << l;
-    TridiagonalLanes lanes;
+    TridiagonalLanes& lanes = ws.qr;
     if (due) {
       const std::size_t rows = static_cast<std::size_t>(m) * kLanes;
       grow(ws.qr_diag, rows);
@@ -434,7 +311,7 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
     LaneMask converged = 0;
     for (int l = 0; l < kLanes; ++l) {
       if (!(due >> l & 1)) continue;
-      if (lanes.phase[l] != TridiagonalQr::Phase::Done) {
+      if (lanes.phase[l] != TridiagonalLanes::Phase::Done) {
         active &= ~(LaneMask{1} << l);
         continue;
       }
@@ -459,16 +336,13 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
       }
       if (ok) converged |= LaneMask{1} << l;
     }
-    // Once per lane: the eigenvectors, by the same QR steps (the same eigenvalues and order).
-    int count = 0;
-    for (int l = 0; l < kLanes; ++l)
-      if (converged >> l & 1) tested[count++] = l;
-    eigenvectors(count);
-    for (int t = 0; t < count; ++t) {
-      const int l = tested[t];
+    // Once per lane: the eigenvectors, the logged rotations replayed (the QR steps' matrix).
+    for (int l = 0; l < kLanes; ++l) {
+      if (!(converged >> l & 1)) continue;
       active &= ~(LaneMask{1} << l);
-      if (problems[t].phase != TridiagonalQr::Phase::Done) continue;
       const int k = num[l];
+      ws.S[l].resize(m, m);
+      tridiagonal_vectors(lanes, l, ws.S[l].data());
       ws.Y[l].resize(m, k);
       ws.theta[l].resize(k);
       for (int i = 0; i < k; ++i) {

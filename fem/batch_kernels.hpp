@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <new>
+#include <utility>
 #include <vector>
 
 #include "fem/batch.hpp"
@@ -67,7 +68,7 @@ struct Kernels {
   void (*accumulate_masked)(int n, const double* v, const double* y, const double* on, double* x);
   // Columns a, b of n: Eigen's applyOnTheRight of the Givens rotation (c, s) on them.
   void (*rotate)(int n, double* a, double* b, double c, double s);
-  // One QR rotation (TridiagonalQr's) in each lane of t with on_l != 0.
+  // One QR rotation in each lane of t with on_l != 0 (solve_tridiagonal_lanes).
   void (*rotate_lanes)(TridiagonalLanes& t, const double* on);
 };
 
@@ -87,45 +88,34 @@ struct LowerTriangle {
 
 const Kernels& kernels();
 
-// Eigen's SelfAdjointEigenSolver::computeFromTridiagonal as a resumable state: the same QR steps,
-// deflation and sort, so the same eigenvalues (ascending, in diag) and eigenvectors, kept either
-// as the whole matrix q (column major) or only as its last row, all the convergence test of the
-// Lanczos iteration reads (a step's rotations act on each row alone: O(m) a step, not O(m^2)).
-struct TridiagonalQr {
-  enum class Phase : std::uint8_t { Scan, Sweep, Done, Failed };
-  double* diag = nullptr;  // in: the diagonal; out: the eigenvalues
-  double* sub = nullptr;   // in: the subdiagonal; destroyed
-  double* last = nullptr;  // n, or null
-  double* q = nullptr;     // n x n, or null
-  Eigen::Index n = 0, start = 0, end = 0, iter = 0, k = 0;
-  double x = 0, z = 0;
-  Phase phase = Phase::Done;
-
-  void reset(double* d, double* s, Eigen::Index size, double* last_row, double* full_q);
-  void step();  // one shift or one rotation
-
- private:
-  void rotate();
-  void sort();
-};
-
-// Runs the problems to their end, interleaved.
-void solve_tridiagonals(TridiagonalQr* problems, int count);
-
-// kLanes problems of one size m in SoA (value i of lane l at [i * kLanes + l]), by the steps of
-// TridiagonalQr with the last row only: the shifts and deflation lane by lane, the rotations
-// (nearly all the work) in every lane at once.
+// kLanes tridiagonal eigen problems of one size m in SoA (value i of lane l at [i * kLanes + l]),
+// by the steps of Eigen's SelfAdjointEigenSolver::computeFromTridiagonal (the same implicit QR
+// steps with Wilkinson shifts, deflation test and sort: the same eigenvalues, bit for bit): the
+// shifts and deflation lane by lane, the rotations (nearly all the work) in every lane at once.
+// Of the eigenvector matrix only the last row is formed, all the Lanczos convergence test reads
+// (a rotation acts on each row alone); the rotations are logged, and replayed on the identity
+// they give the whole matrix, again Eigen's bits.
 struct TridiagonalLanes {
+  enum class Phase : std::uint8_t { Scan, Sweep, Done, Failed };
+  struct Rotation {
+    int k;
+    double c, s;
+  };
   int m = 0;
   double* diag = nullptr;  // m x kLanes: in, the diagonals; out, the eigenvalues ascending
   double* sub = nullptr;   // max(m - 1, 1) x kLanes, destroyed
-  double* last = nullptr;  // m x kLanes, out: the last rows of the eigenvectors
+  double* last = nullptr;  // m x kLanes, out: the last rows of the eigenvector matrices
   int start[kLanes] = {}, end[kLanes] = {}, k[kLanes] = {}, iter[kLanes] = {};
   double x[kLanes] = {}, z[kLanes] = {};
-  TridiagonalQr::Phase phase[kLanes] = {};
+  double c[kLanes] = {}, s[kLanes] = {};  // the rotation just applied
+  Phase phase[kLanes] = {};
+  std::vector<Rotation> rotations[kLanes];
+  std::vector<std::pair<int, int>> swaps[kLanes];  // of the final sort
 };
 
 // Solves the lanes in `lanes`; the others end Done untouched. Phase Failed: no convergence.
 void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes);
+// The eigenvector matrix of lane l (m x m, column major) from its log.
+void tridiagonal_vectors(const TridiagonalLanes& t, int l, double* q);
 
 }  // namespace stiffmap::fem::batch_detail

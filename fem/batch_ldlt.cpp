@@ -266,8 +266,9 @@ struct Bits {
   }
 }
 
-// TridiagonalQr::rotate in every lane: Eigen's makeGivens(x, z) with z != 0 (its p == 0 case
-// gives the bits of its |p| <= |q| case), then the bulge chase and the last row.
+// One implicit QR step's rotation in every lane: Eigen's makeGivens(x, z) with z != 0 (its
+// p == 0 case gives the bits of its |p| <= |q| case), tridiagonal_qr_step's bulge chase, and
+// applyOnTheRight on the last row.
 [[gnu::always_inline]] inline void rotate_lanes_body(TridiagonalLanes& t, const double* on) {
   int kk[kLanes], lo[kLanes], hi[kLanes];
   Lanes x, z, dk, dk1, ek, ekm1, ekp1, rk, rk1;
@@ -326,6 +327,8 @@ struct Bits {
     }
     t.last[k * kLanes + l] = nr.v[l];
     t.last[(k + 1) * kLanes + l] = nr1.v[l];
+    t.c[l] = c.v[l];
+    t.s[l] = s.v[l];
     t.k[l] = k + 1;
   }
 }

@@ -440,50 +440,10 @@ TEST(BatchCertify, AgreesWithEigenSolver) {
   EXPECT_EQ(cert[4].expected, 6);
 }
 
-// The Lanczos convergence test's tridiagonal eigen solves: Eigen's eigenvalues, eigenvectors and
-// the last row of these, bit for bit, on random tridiagonals and on ones with (near-)equal
-// entries, solved interleaved.
-TEST(BatchLanczos, TridiagonalSolvesAreEigens) {
-  for (int m : {1, 2, 3, 7, 15, 30, 60}) {
-    std::vector<Eigen::VectorXd> diag, sub, d, s, last;
-    std::vector<Eigen::MatrixXd> q;
-    for (int kind = 0; kind < 3; ++kind)
-      for (bool vectors : {false, true}) {
-        diag.emplace_back(m);
-        sub.emplace_back(std::max(m - 1, 1));
-        for (int i = 0; i < m; ++i)
-          diag.back()[i] = kind == 1 ? 2.0 : std::sin(1.3 * i + m) + 0.5 * kind;
-        for (int i = 0; i + 1 < m; ++i)
-          sub.back()[i] = kind == 2 ? 1e-9 * std::cos(i) : std::cos(0.7 * i + m) + 1e-3;
-        d.push_back(diag.back());
-        s.push_back(sub.back());
-        last.emplace_back(vectors ? 0 : m);
-        q.emplace_back(vectors ? m : 0, vectors ? m : 0);
-      }
-    std::vector<batch_detail::TridiagonalQr> problems(d.size());
-    for (std::size_t p = 0; p < d.size(); ++p)
-      problems[p].reset(d[p].data(), s[p].data(), m, last[p].size() ? last[p].data() : nullptr,
-                        q[p].size() ? q[p].data() : nullptr);
-    batch_detail::solve_tridiagonals(problems.data(), static_cast<int>(problems.size()));
-    for (std::size_t p = 0; p < d.size(); ++p) {
-      ASSERT_EQ(problems[p].phase, batch_detail::TridiagonalQr::Phase::Done);
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
-      eig.computeFromTridiagonal(diag[p], sub[p].head(m - 1), Eigen::ComputeEigenvectors);
-      ASSERT_EQ(eig.info(), Eigen::Success);
-      const Eigen::MatrixXd& S = eig.eigenvectors();
-      const Eigen::VectorXd ref = S.row(m - 1).transpose();
-      EXPECT_EQ(std::memcmp(d[p].data(), eig.eigenvalues().data(), sizeof(double) * m), 0) << m;
-      if (last[p].size()) {
-        EXPECT_EQ(std::memcmp(last[p].data(), ref.data(), sizeof(double) * m), 0) << m << " " << p;
-      } else {
-        EXPECT_EQ(std::memcmp(q[p].data(), S.data(), sizeof(double) * m * m), 0) << m << " " << p;
-      }
-    }
-  }
-}
-
-// The same, kLanes problems of one size in SoA with the rotations of all lanes at once, on every
-// instruction set.
+// The Lanczos convergence test's tridiagonal eigen solves, kLanes problems of one size at once:
+// Eigen's eigenvalues, the last row of its eigenvectors and (from the logged rotations) all of
+// them, bit for bit, on every instruction set, for random tridiagonals and ones with equal or
+// tiny entries.
 TEST(BatchLanczos, TridiagonalLanesAreEigens) {
   const std::string before = batch_isa();
   for (const std::string& isa : isas()) {
@@ -508,11 +468,11 @@ TEST(BatchLanczos, TridiagonalLanesAreEigens) {
         for (int i = 0; i < m; ++i) d[i] = diag0[i * kLanes + l];
         for (int i = 0; i + 1 < m; ++i) e[i] = sub0[i * kLanes + l];
         if (l == 6) {  // not asked for: untouched
-          EXPECT_EQ(t.phase[l], batch_detail::TridiagonalQr::Phase::Done);
+          EXPECT_EQ(t.phase[l], batch_detail::TridiagonalLanes::Phase::Done);
           for (int i = 0; i < m; ++i) EXPECT_EQ(diag[i * kLanes + l], d[i]);
           continue;
         }
-        ASSERT_EQ(t.phase[l], batch_detail::TridiagonalQr::Phase::Done);
+        ASSERT_EQ(t.phase[l], batch_detail::TridiagonalLanes::Phase::Done);
         Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
         eig.computeFromTridiagonal(d, e, Eigen::ComputeEigenvectors);
         for (int i = 0; i < m; ++i) {
@@ -520,6 +480,10 @@ TEST(BatchLanczos, TridiagonalLanesAreEigens) {
           EXPECT_EQ(last[i * kLanes + l], eig.eigenvectors()(m - 1, i))
               << isa << " m " << m << " lane " << l << " i " << i;
         }
+        Eigen::MatrixXd q(m, m);
+        batch_detail::tridiagonal_vectors(t, l, q.data());
+        EXPECT_EQ(std::memcmp(q.data(), eig.eigenvectors().data(), sizeof(double) * m * m), 0)
+            << isa << " m " << m << " lane " << l;
       }
     }
   }
