@@ -55,7 +55,7 @@ struct Kernels {
   void (*divide)(int n, const double* d, double* y);                    // y_i /= d_i
   void (*gather)(int n, const int* perm, const double* b, double* y);   // y_k = b_perm[k]
   void (*scatter)(int n, const int* perm, const double* y, double* x);  // x_perm[k] = y_k
-  // y = A x, A given by its diagonal and its strictly lower triangle (LowerTriangle).
+  // y = A x, A given by its diagonal and its off-diagonal rows (LowerTriangle).
   void (*symv)(int n, const int* outer, const int* inner, const double* diag, const double* values,
                const double* x, double* y);
   void (*dot)(int n, const double* a, const double* b, double* out);     // out_l = sum_i a_il b_il
@@ -72,13 +72,14 @@ struct Kernels {
   void (*rotate_lanes)(TridiagonalLanes& t, const double* on);
 };
 
-// The lower triangle of a compressed column pattern (full or lower storage) apart: the
-// diagonal, and the strictly lower entries by columns, with their SoA values gathered from the
-// pattern's, so that products run without a branch on the entries.
+// A symmetric matrix from the lower triangle of a compressed column pattern (full or lower
+// storage): its diagonal, and by rows the off-diagonal entries of both triangles with the values
+// of the lower one, gathered from the pattern's SoA values, so that y = A x is a sum in
+// registers a row, with no branch on the entries.
 struct LowerTriangle {
   int n = 0;
   std::vector<int> pattern_outer, pattern_inner;  // what was split
-  std::vector<int> outer, inner, src;             // strictly lower; src: value index
+  std::vector<int> outer, inner, src;             // off-diagonal by rows; src: value index
   std::vector<int> diag_src;                      // value index of A_jj, -1 if not stored
   Buffer diag, values;
 

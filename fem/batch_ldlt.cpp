@@ -91,18 +91,20 @@ struct Lanes {
   }
 }
 
+// By rows of L (y_k -= L(k, i) y_i accumulated in registers), not by columns: no chain of
+// stores and reloads of one y_r.
 [[gnu::always_inline]] inline void forward_body(const Schedule& s, const double* lx, double* y) {
-  const int* l_beg = s.l_beg.data();
-  const int* l_row = s.l_row.data();
-  for (int j = 0; j < s.n; ++j) {
-    const Lanes yj = load(at(y, j));
-    for (int p = l_beg[j]; p < l_beg[j + 1]; ++p) {
-      double* yr = at(y, l_row[p]);
-      Lanes v = load(yr);
-      const Lanes lp = load(at(lx, p));
-      for (int l = 0; l < kLanes; ++l) v.v[l] -= lp.v[l] * yj.v[l];
-      store(yr, v);
+  const int* r_beg = s.r_beg.data();
+  const int* r_col = s.r_col.data();
+  const int* r_pos = s.r_pos.data();
+  for (int k = 0; k < s.n; ++k) {
+    Lanes yk = load(at(y, k));
+    for (int e = r_beg[k]; e < r_beg[k + 1]; ++e) {
+      const Lanes v = load(at(y, r_col[e]));
+      const Lanes lp = load(at(lx, r_pos[e]));
+      for (int l = 0; l < kLanes; ++l) yk.v[l] -= lp.v[l] * v.v[l];
     }
+    store(at(y, k), yk);
   }
 }
 
@@ -138,28 +140,18 @@ struct Lanes {
   for (int k = 0; k < n; ++k) store(at(x, perm[k]), load(at(y, k)));
 }
 
+// y_j = A_jj x_j + sum over the neighbours i of j of A_ij x_i, in registers (LowerTriangle's
+// rows of both triangles, values from the lower one).
 [[gnu::always_inline]] inline void symv_body(int n, const int* outer, const int* inner,
                                              const double* diag, const double* values,
                                              const double* x, double* y) {
-  for (int i = 0; i < n; ++i) {
-    const Lanes a = load(at(diag, i)), xi = load(at(x, i));
-    Lanes yi;
-    for (int l = 0; l < kLanes; ++l) yi.v[l] = a.v[l] * xi.v[l];
-    store(at(y, i), yi);
-  }
   for (int j = 0; j < n; ++j) {
-    const Lanes xj = load(at(x, j));
-    Lanes yj = load(at(y, j));
+    const Lanes a = load(at(diag, j)), xj = load(at(x, j));
+    Lanes yj;
+    for (int l = 0; l < kLanes; ++l) yj.v[l] = a.v[l] * xj.v[l];
     for (int p = outer[j]; p < outer[j + 1]; ++p) {
-      const int i = inner[p];
-      const Lanes a = load(at(values, p));
-      const Lanes xi = load(at(x, i));
-      Lanes yi = load(at(y, i));
-      for (int l = 0; l < kLanes; ++l) {
-        yi.v[l] += a.v[l] * xj.v[l];
-        yj.v[l] += a.v[l] * xi.v[l];
-      }
-      store(at(y, i), yi);
+      const Lanes aij = load(at(values, p)), xi = load(at(x, inner[p]));
+      for (int l = 0; l < kLanes; ++l) yj.v[l] += aij.v[l] * xi.v[l];
     }
     store(at(y, j), yj);
   }
@@ -730,15 +722,24 @@ void batch_detail::LowerTriangle::split(const SparseMatrix& pattern) {
   n = rows;
   pattern_outer.assign(po, po + n + 1);
   pattern_inner.assign(pi, pi + nnz);
+  diag_src.assign(n, -1);
+  // Row j of A from its lower triangle: A_ij (i > j) in column j, A_ji (i < j) in column i.
+  std::vector<std::vector<std::pair<int, int>>> row(n);
+  for (int j = 0; j < n; ++j)
+    for (int p = po[j]; p < po[j + 1]; ++p) {
+      const int i = pi[p];
+      if (i == j) diag_src[j] = p;
+      if (i <= j) continue;
+      row[j].emplace_back(i, p);
+      row[i].emplace_back(j, p);
+    }
   outer.assign(n + 1, 0);
   inner.clear();
   src.clear();
-  diag_src.assign(n, -1);
   for (int j = 0; j < n; ++j) {
-    for (int p = po[j]; p < po[j + 1]; ++p) {
-      if (pi[p] == j) diag_src[j] = p;
-      if (pi[p] <= j) continue;
-      inner.push_back(pi[p]);
+    std::sort(row[j].begin(), row[j].end());
+    for (const auto& [i, p] : row[j]) {
+      inner.push_back(i);
       src.push_back(p);
     }
     outer[j + 1] = static_cast<int>(inner.size());
