@@ -228,7 +228,7 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
   ws.mass.gather(m_values);
   auto mass = [&](const double* x, double* y) {
     kern.symv(n, ws.mass.outer.data(), ws.mass.inner.data(), ws.mass.diag.data(),
-              ws.mass.values.data(), x, y);
+              ws.mass.values.data(), x, y, 1);
   };
 
   // The start vector, in V_0: y0 = L_c^{-1} P M x0 plus 1e-3 |y0| of the random vector (warm),
@@ -449,18 +449,24 @@ void batch_certify(const SparseMatrix& pattern, const double* k_values, const do
     c.expected = k;
     c.retries = 0;
     c.mode_residual = 0;
-    for (int j = 0; j < k; ++j) {
-      double kx = 0, r = 0;
-      for (int i = 0; i < n; ++i) {
-        const double kv = KX[j * nl + idx(i, l)], mv = MX[j * nl + idx(i, l)];
-        const double e = kv - lambda[j] * mv;
-        kx += kv * kv;
-        r += e * e;
-      }
-      c.mode_residual = std::max(c.mode_residual, std::sqrt(r) / std::sqrt(kx));
-    }
     c.found = -1;
     out[l] = c;
+  }
+  for (int j = 0; j < kmax; ++j) {
+    double lambda[kLanes], kx[kLanes] = {}, r[kLanes] = {};
+    for (int l = 0; l < kLanes; ++l)
+      lambda[l] = (lanes >> l & 1) && j < modes.eigenvalues[l].size() ? modes.eigenvalues[l][j] : 0;
+    const double* kv = KX.data() + j * nl;
+    const double* mv = MX.data() + j * nl;
+    for (int i = 0; i < n; ++i)
+      for (int l = 0; l < kLanes; ++l) {
+        const double e = kv[idx(i, l)] - lambda[l] * mv[idx(i, l)];
+        kx[l] += kv[idx(i, l)] * kv[idx(i, l)];
+        r[l] += e * e;
+      }
+    for (int l = 0; l < kLanes; ++l)
+      if ((lanes >> l & 1) && j < modes.eigenvalues[l].size())
+        out[l].mode_residual = std::max(out[l].mode_residual, std::sqrt(r[l]) / std::sqrt(kx[l]));
   }
   if (!sturm.analyze(pattern)) {
     for (int l = 0; l < kLanes; ++l)

@@ -55,9 +55,10 @@ struct Kernels {
   void (*divide)(int n, const double* d, double* y);                    // y_i /= d_i
   void (*gather)(int n, const int* perm, const double* b, double* y);   // y_k = b_perm[k]
   void (*scatter)(int n, const int* perm, const double* y, double* x);  // x_perm[k] = y_k
-  // y = A x, A given by its diagonal and its off-diagonal rows (LowerTriangle).
+  // y = A x for `cols` vectors n * kLanes apart, A given by its diagonal and its off-diagonal
+  // rows (LowerTriangle).
   void (*symv)(int n, const int* outer, const int* inner, const double* diag, const double* values,
-               const double* x, double* y);
+               const double* x, double* y, int cols);
   void (*dot)(int n, const double* a, const double* b, double* out);     // out_l = sum_i a_il b_il
   void (*axpy)(int n, const double* alpha, const double* x, double* y);  // y -= alpha_l x
   // h_c = V_c . w for c < cols (V_c n * kLanes apart), then w -= sum_c h_c V_c.

@@ -141,20 +141,41 @@ struct Lanes {
 }
 
 // y_j = A_jj x_j + sum over the neighbours i of j of A_ij x_i, in registers (LowerTriangle's
-// rows of both triangles, values from the lower one).
+// rows of both triangles, values from the lower one); NC vectors at once share the loads of A.
+template <int NC>
+[[gnu::always_inline]] inline void symv_block(int n, const int* outer, const int* inner,
+                                              const double* diag, const double* values,
+                                              const double* x, double* y, std::ptrdiff_t stride) {
+  for (int j = 0; j < n; ++j) {
+    const Lanes a = load(at(diag, j));
+    Lanes yj[NC];
+    for (int c = 0; c < NC; ++c) {
+      const Lanes xj = load(at(x + c * stride, j));
+      for (int l = 0; l < kLanes; ++l) yj[c].v[l] = a.v[l] * xj.v[l];
+    }
+    for (int p = outer[j]; p < outer[j + 1]; ++p) {
+      const Lanes aij = load(at(values, p));
+      const int i = inner[p];
+      for (int c = 0; c < NC; ++c) {
+        const Lanes xi = load(at(x + c * stride, i));
+        for (int l = 0; l < kLanes; ++l) yj[c].v[l] += aij.v[l] * xi.v[l];
+      }
+    }
+    for (int c = 0; c < NC; ++c) store(at(y + c * stride, j), yj[c]);
+  }
+}
+
 [[gnu::always_inline]] inline void symv_body(int n, const int* outer, const int* inner,
                                              const double* diag, const double* values,
-                                             const double* x, double* y) {
-  for (int j = 0; j < n; ++j) {
-    const Lanes a = load(at(diag, j)), xj = load(at(x, j));
-    Lanes yj;
-    for (int l = 0; l < kLanes; ++l) yj.v[l] = a.v[l] * xj.v[l];
-    for (int p = outer[j]; p < outer[j + 1]; ++p) {
-      const Lanes aij = load(at(values, p)), xi = load(at(x, inner[p]));
-      for (int l = 0; l < kLanes; ++l) yj.v[l] += aij.v[l] * xi.v[l];
-    }
-    store(at(y, j), yj);
-  }
+                                             const double* x, double* y, int cols) {
+  const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
+  int c = 0;
+  for (; c + 4 <= cols; c += 4)
+    symv_block<4>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+  for (; c + 2 <= cols; c += 2)
+    symv_block<2>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+  for (; c < cols; ++c)
+    symv_block<1>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
 }
 
 [[gnu::always_inline]] inline void dot_body(int n, const double* a, const double* b, double* out) {
@@ -346,8 +367,8 @@ struct Bits {
     scatter_body(n, perm, y, x);                                                                  \
   }                                                                                               \
   ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* diag,          \
-                          const double* values, const double* x, double* y) {                     \
-    symv_body(n, outer, inner, diag, values, x, y);                                               \
+                          const double* values, const double* x, double* y, int cols) {           \
+    symv_body(n, outer, inner, diag, values, x, y, cols);                                         \
   }                                                                                               \
   ATTR void rotate_##SUFFIX(int n, double* a, double* b, double c, double s) {                    \
     rotate_body(n, a, b, c, s);                                                                   \
@@ -749,13 +770,13 @@ void batch_detail::LowerTriangle::split(const SparseMatrix& pattern) {
 }
 
 void batch_detail::LowerTriangle::gather(const double* pattern_values) {
+  auto copy = [&](int from, double* to) {
+    const double* f = pattern_values + static_cast<std::size_t>(from) * kLanes;
+    for (int l = 0; l < kLanes; ++l) to[l] = f[l];
+  };
   for (int j = 0; j < n; ++j)
-    if (diag_src[j] >= 0)
-      std::copy_n(pattern_values + static_cast<std::size_t>(diag_src[j]) * kLanes, kLanes,
-                  diag.data() + static_cast<std::size_t>(j) * kLanes);
-  for (std::size_t p = 0; p < src.size(); ++p)
-    std::copy_n(pattern_values + static_cast<std::size_t>(src[p]) * kLanes, kLanes,
-                values.data() + p * kLanes);
+    if (diag_src[j] >= 0) copy(diag_src[j], diag.data() + static_cast<std::size_t>(j) * kLanes);
+  for (std::size_t p = 0; p < src.size(); ++p) copy(src[p], values.data() + p * kLanes);
 }
 
 void batch_symv(const SparseMatrix& pattern, const double* values, const double* x, double* y,
@@ -763,12 +784,8 @@ void batch_symv(const SparseMatrix& pattern, const double* values, const double*
   static thread_local batch_detail::LowerTriangle lower;
   lower.split(pattern);
   lower.gather(values);
-  const int n = lower.n;
-  const auto& kern = kernels();
-  const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
-  for (int c = 0; c < cols; ++c)
-    kern.symv(n, lower.outer.data(), lower.inner.data(), lower.diag.data(), lower.values.data(),
-              x + c * stride, y + c * stride);
+  kernels().symv(lower.n, lower.outer.data(), lower.inner.data(), lower.diag.data(),
+                 lower.values.data(), x, y, cols);
 }
 
 }  // namespace stiffmap::fem
