@@ -98,26 +98,48 @@ struct Lanes {
   const int* r_col = s.r_col.data();
   const int* r_pos = s.r_pos.data();
   for (int k = 0; k < s.n; ++k) {
-    Lanes yk = load(at(y, k));
-    for (int e = r_beg[k]; e < r_beg[k + 1]; ++e) {
-      const Lanes v = load(at(y, r_col[e]));
-      const Lanes lp = load(at(lx, r_pos[e]));
-      for (int l = 0; l < kLanes; ++l) yk.v[l] -= lp.v[l] * v.v[l];
+    Lanes a{}, b{};
+    int e = r_beg[k];
+    for (; e + 1 < r_beg[k + 1]; e += 2) {
+      const Lanes v0 = load(at(y, r_col[e])), v1 = load(at(y, r_col[e + 1]));
+      const Lanes l0 = load(at(lx, r_pos[e])), l1 = load(at(lx, r_pos[e + 1]));
+      for (int l = 0; l < kLanes; ++l) {
+        a.v[l] += l0.v[l] * v0.v[l];
+        b.v[l] += l1.v[l] * v1.v[l];
+      }
     }
+    if (e < r_beg[k + 1]) {
+      const Lanes v0 = load(at(y, r_col[e])), l0 = load(at(lx, r_pos[e]));
+      for (int l = 0; l < kLanes; ++l) a.v[l] += l0.v[l] * v0.v[l];
+    }
+    Lanes yk = load(at(y, k));
+    for (int l = 0; l < kLanes; ++l) yk.v[l] -= a.v[l] + b.v[l];
     store(at(y, k), yk);
   }
 }
 
+// Sums of several terms go to two accumulators, even and odd terms: half the chain of
+// dependent additions (the order is fixed, the same on every ISA and in every lane).
 [[gnu::always_inline]] inline void backward_body(const Schedule& s, const double* lx, double* y) {
   const int* l_beg = s.l_beg.data();
   const int* l_row = s.l_row.data();
   for (int j = s.n - 1; j >= 0; --j) {
-    Lanes yj = load(at(y, j));
-    for (int p = l_beg[j]; p < l_beg[j + 1]; ++p) {
-      const Lanes v = load(at(y, l_row[p]));
-      const Lanes lp = load(at(lx, p));
-      for (int l = 0; l < kLanes; ++l) yj.v[l] -= lp.v[l] * v.v[l];
+    Lanes a{}, b{};
+    int p = l_beg[j];
+    for (; p + 1 < l_beg[j + 1]; p += 2) {
+      const Lanes v0 = load(at(y, l_row[p])), v1 = load(at(y, l_row[p + 1]));
+      const Lanes l0 = load(at(lx, p)), l1 = load(at(lx, p + 1));
+      for (int l = 0; l < kLanes; ++l) {
+        a.v[l] += l0.v[l] * v0.v[l];
+        b.v[l] += l1.v[l] * v1.v[l];
+      }
     }
+    if (p < l_beg[j + 1]) {
+      const Lanes v0 = load(at(y, l_row[p])), l0 = load(at(lx, p));
+      for (int l = 0; l < kLanes; ++l) a.v[l] += l0.v[l] * v0.v[l];
+    }
+    Lanes yj = load(at(y, j));
+    for (int l = 0; l < kLanes; ++l) yj.v[l] -= a.v[l] + b.v[l];
     store(at(y, j), yj);
   }
 }
@@ -153,15 +175,30 @@ template <int NC>
       const Lanes xj = load(at(x + c * stride, j));
       for (int l = 0; l < kLanes; ++l) yj[c].v[l] = a.v[l] * xj.v[l];
     }
-    for (int p = outer[j]; p < outer[j + 1]; ++p) {
-      const Lanes aij = load(at(values, p));
-      const int i = inner[p];
+    Lanes odd[NC] = {};
+    int p = outer[j];
+    for (; p + 1 < outer[j + 1]; p += 2) {
+      const Lanes a0 = load(at(values, p)), a1 = load(at(values, p + 1));
+      const int i0 = inner[p], i1 = inner[p + 1];
       for (int c = 0; c < NC; ++c) {
-        const Lanes xi = load(at(x + c * stride, i));
-        for (int l = 0; l < kLanes; ++l) yj[c].v[l] += aij.v[l] * xi.v[l];
+        const Lanes x0 = load(at(x + c * stride, i0)), x1 = load(at(x + c * stride, i1));
+        for (int l = 0; l < kLanes; ++l) {
+          yj[c].v[l] += a0.v[l] * x0.v[l];
+          odd[c].v[l] += a1.v[l] * x1.v[l];
+        }
       }
     }
-    for (int c = 0; c < NC; ++c) store(at(y + c * stride, j), yj[c]);
+    if (p < outer[j + 1]) {
+      const Lanes a0 = load(at(values, p));
+      for (int c = 0; c < NC; ++c) {
+        const Lanes x0 = load(at(x + c * stride, inner[p]));
+        for (int l = 0; l < kLanes; ++l) yj[c].v[l] += a0.v[l] * x0.v[l];
+      }
+    }
+    for (int c = 0; c < NC; ++c) {
+      for (int l = 0; l < kLanes; ++l) yj[c].v[l] += odd[c].v[l];
+      store(at(y + c * stride, j), yj[c]);
+    }
   }
 }
 
@@ -179,12 +216,22 @@ template <int NC>
 }
 
 [[gnu::always_inline]] inline void dot_body(int n, const double* a, const double* b, double* out) {
-  Lanes s{};
-  for (int i = 0; i < n; ++i) {
-    const Lanes x = load(at(a, i)), z = load(at(b, i));
-    for (int l = 0; l < kLanes; ++l) s.v[l] += x.v[l] * z.v[l];
+  Lanes s0{}, s1{};
+  int i = 0;
+  for (; i + 1 < n; i += 2) {
+    const Lanes x0 = load(at(a, i)), z0 = load(at(b, i));
+    const Lanes x1 = load(at(a, i + 1)), z1 = load(at(b, i + 1));
+    for (int l = 0; l < kLanes; ++l) {
+      s0.v[l] += x0.v[l] * z0.v[l];
+      s1.v[l] += x1.v[l] * z1.v[l];
+    }
   }
-  store(out, s);
+  if (i < n) {
+    const Lanes x0 = load(at(a, i)), z0 = load(at(b, i));
+    for (int l = 0; l < kLanes; ++l) s0.v[l] += x0.v[l] * z0.v[l];
+  }
+  for (int l = 0; l < kLanes; ++l) s0.v[l] += s1.v[l];
+  store(out, s0);
 }
 
 [[gnu::always_inline]] inline void axpy_body(int n, const double* alpha, const double* x,
@@ -198,21 +245,40 @@ template <int NC>
   }
 }
 
+// h_c = V_c . w four columns at a time (four independent sums sharing the loads of w), then
+// w -= V_c h_c column after column, four at a time.
 [[gnu::always_inline]] inline void orthogonalize_body(int n, int cols, const double* V, double* w,
                                                       double* h) {
   const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
-  for (int c = 0; c < cols; ++c) dot_body(n, V + c * stride, w, at(h, c));
-  for (int i = 0; i < n; ++i) {
-    Lanes acc{};
-    for (int c = 0; c < cols; ++c) {
-      const Lanes v = load(at(V + c * stride, i));
-      const Lanes hc = load(at(h, c));
-      for (int l = 0; l < kLanes; ++l) acc.v[l] += v.v[l] * hc.v[l];
+  int c = 0;
+  for (; c + 4 <= cols; c += 4) {
+    const double* v = V + c * stride;
+    Lanes s[4] = {};
+    for (int i = 0; i < n; ++i) {
+      const Lanes wi = load(at(w, i));
+      for (int q = 0; q < 4; ++q) {
+        const Lanes vi = load(at(v + q * stride, i));
+        for (int l = 0; l < kLanes; ++l) s[q].v[l] += vi.v[l] * wi.v[l];
+      }
     }
-    Lanes wi = load(at(w, i));
-    for (int l = 0; l < kLanes; ++l) wi.v[l] -= acc.v[l];
-    store(at(w, i), wi);
+    for (int q = 0; q < 4; ++q) store(at(h, c + q), s[q]);
   }
+  for (; c < cols; ++c) dot_body(n, V + c * stride, w, at(h, c));
+  c = 0;
+  for (; c + 4 <= cols; c += 4) {
+    const double* v = V + c * stride;
+    Lanes hc[4];
+    for (int q = 0; q < 4; ++q) hc[q] = load(at(h, c + q));
+    for (int i = 0; i < n; ++i) {
+      Lanes wi = load(at(w, i));
+      for (int q = 0; q < 4; ++q) {
+        const Lanes vi = load(at(v + q * stride, i));
+        for (int l = 0; l < kLanes; ++l) wi.v[l] -= vi.v[l] * hc[q].v[l];
+      }
+      store(at(w, i), wi);
+    }
+  }
+  for (; c < cols; ++c) axpy_body(n, at(h, c), V + c * stride, w);
 }
 
 // Lane selections as bit masks: a compare-and-select per lane would become branches.
