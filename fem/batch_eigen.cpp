@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Jacobi>
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -84,36 +85,44 @@ void scan_lane(TridiagonalLanes& t, int l) {
 
 void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes) {
   using Phase = TridiagonalLanes::Phase;
+  lanes &= kAllLanes;
   for (int l = 0; l < kLanes; ++l) {
     t.phase[l] = (lanes >> l & 1) ? Phase::Scan : Phase::Done;
     if (!(lanes >> l & 1)) continue;
     t.start[l] = 0;
     t.end[l] = t.m - 1;
     t.iter[l] = 0;
-    t.rotations[l].clear();
     t.swaps[l].clear();
     for (int i = 0; i < t.m; ++i) t.last[i * kLanes + l] = i == t.m - 1 ? 1.0 : 0.0;
   }
   const auto& kern = kernels();
+  LaneMask alive = lanes, run = 0;
+  int tick = 0;
   for (;;) {
-    double on[kLanes];
-    bool any = false;
-    for (int l = 0; l < kLanes; ++l) {
-      const auto sweeping = [&] {
-        return t.phase[l] == Phase::Sweep && t.k[l] < t.end[l] && t.z[l] != 0.0;
-      };
-      if (t.phase[l] == Phase::Sweep && !sweeping()) t.phase[l] = Phase::Scan;
-      if (t.phase[l] == Phase::Scan) scan_lane(t, l);
-      on[l] = sweeping() ? 1.0 : 0.0;
-      any = any || on[l] != 0.0;
+    // A lane whose sweep has ended starts the next one (or ends) before the next rotation.
+    for (LaneMask idle = alive & ~run; idle; idle &= idle - 1) {
+      const int l = std::countr_zero(idle);
+      t.phase[l] = Phase::Scan;
+      scan_lane(t, l);
+      if (t.phase[l] != Phase::Sweep)
+        alive &= ~(LaneMask{1} << l);
+      else if (t.k[l] < t.end[l] && t.z[l] != 0.0)
+        run |= LaneMask{1} << l;
     }
-    if (!any) break;
-    int k[kLanes];
-    std::copy_n(t.k, kLanes, k);
-    kern.rotate_lanes(t, on);
-    for (int l = 0; l < kLanes; ++l)
-      if (on[l] != 0.0) t.rotations[l].push_back({k[l], t.c[l], t.s[l]});
+    if (!run) {
+      if (!alive) break;
+      continue;
+    }
+    const std::size_t need = static_cast<std::size_t>(tick + 1) * kLanes;
+    if (t.log_k.size() < need) {
+      const std::size_t size = std::max<std::size_t>(2 * t.log_k.size(), need);
+      t.log_k.resize(size);
+      t.log_c.resize(size);
+      t.log_s.resize(size);
+    }
+    run = kern.rotate_lanes(t, run, tick++);
   }
+  t.ticks = tick;
 }
 
 void tridiagonal_vectors(const TridiagonalLanes& t, int l, double* q) {
@@ -121,8 +130,12 @@ void tridiagonal_vectors(const TridiagonalLanes& t, int l, double* q) {
   std::fill(q, q + static_cast<std::ptrdiff_t>(m) * m, 0.0);
   for (int i = 0; i < m; ++i) q[i * m + i] = 1.0;
   const auto& kern = kernels();
-  for (const TridiagonalLanes::Rotation& r : t.rotations[l])
-    kern.rotate(m, q + r.k * m, q + (r.k + 1) * m, r.c, r.s);
+  for (int tick = 0; tick < t.ticks; ++tick) {
+    const int k = t.log_k[tick * kLanes + l];
+    if (k >= 0)
+      kern.rotate(m, q + k * m, q + (k + 1) * m, t.log_c[tick * kLanes + l],
+                  t.log_s[tick * kLanes + l]);
+  }
   for (const auto& [i, j] : t.swaps[l]) std::swap_ranges(q + i * m, q + (i + 1) * m, q + j * m);
 }
 

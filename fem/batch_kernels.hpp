@@ -69,8 +69,9 @@ struct Kernels {
   void (*accumulate_masked)(int n, const double* v, const double* y, const double* on, double* x);
   // Columns a, b of n: Eigen's applyOnTheRight of the Givens rotation (c, s) on them.
   void (*rotate)(int n, double* a, double* b, double c, double s);
-  // One QR rotation in each lane of t with on_l != 0 (solve_tridiagonal_lanes).
-  void (*rotate_lanes)(TridiagonalLanes& t, const double* on);
+  // One QR rotation in each lane of `on` (solve_tridiagonal_lanes), logged at `tick`; returns
+  // the lanes whose sweep goes on.
+  LaneMask (*rotate_lanes)(TridiagonalLanes& t, LaneMask on, int tick);
 };
 
 // A symmetric matrix from the lower triangle of a compressed column pattern (full or lower
@@ -99,19 +100,17 @@ const Kernels& kernels();
 // they give the whole matrix, again Eigen's bits.
 struct TridiagonalLanes {
   enum class Phase : std::uint8_t { Scan, Sweep, Done, Failed };
-  struct Rotation {
-    int k;
-    double c, s;
-  };
   int m = 0;
   double* diag = nullptr;  // m x kLanes: in, the diagonals; out, the eigenvalues ascending
   double* sub = nullptr;   // max(m - 1, 1) x kLanes, destroyed
   double* last = nullptr;  // m x kLanes, out: the last rows of the eigenvector matrices
   int start[kLanes] = {}, end[kLanes] = {}, k[kLanes] = {}, iter[kLanes] = {};
   double x[kLanes] = {}, z[kLanes] = {};
-  double c[kLanes] = {}, s[kLanes] = {};  // the rotation just applied
   Phase phase[kLanes] = {};
-  std::vector<Rotation> rotations[kLanes];
+  // The rotations (k, c, s) by tick, kLanes a tick, k = -1 where a lane did not rotate.
+  int ticks = 0;
+  std::vector<int> log_k;
+  std::vector<double> log_c, log_s;
   std::vector<std::pair<int, int>> swaps[kLanes];  // of the final sort
 };
 

@@ -348,11 +348,12 @@ struct Bits {
 // One implicit QR step's rotation in every lane: Eigen's makeGivens(x, z) with z != 0 (its
 // p == 0 case gives the bits of its |p| <= |q| case), tridiagonal_qr_step's bulge chase, and
 // applyOnTheRight on the last row.
-[[gnu::always_inline]] inline void rotate_lanes_body(TridiagonalLanes& t, const double* on) {
+[[gnu::always_inline]] inline LaneMask rotate_lanes_body(TridiagonalLanes& t, LaneMask on,
+                                                         int tick) {
   int kk[kLanes], lo[kLanes], hi[kLanes];
   Lanes x, z, dk, dk1, ek, ekm1, ekp1, rk, rk1;
   for (int l = 0; l < kLanes; ++l) {
-    const bool active = on[l] != 0.0;
+    const bool active = on >> l & 1;
     kk[l] = active ? t.k[l] : 0;
     lo[l] = active && kk[l] > t.start[l] ? kk[l] - 1 : kk[l];
     hi[l] = active && kk[l] < t.end[l] - 1 ? kk[l] + 1 : kk[l];
@@ -392,9 +393,17 @@ struct Bits {
     nr.v[l] = cl * rk.v[l] + (-sl) * rk1.v[l];
     nr1.v[l] = -(-sl) * rk.v[l] + cl * rk1.v[l];
   }
+  int* log_k = t.log_k.data() + tick * kLanes;
+  double* log_c = t.log_c.data() + tick * kLanes;
+  double* log_s = t.log_s.data() + tick * kLanes;
+  LaneMask next = 0;
   for (int l = 0; l < kLanes; ++l) {
-    if (on[l] == 0.0) continue;
+    log_k[l] = -1;
+    if (!(on >> l & 1)) continue;
     const int k = kk[l];
+    log_k[l] = k;
+    log_c[l] = c.v[l];
+    log_s[l] = s.v[l];
     t.diag[k * kLanes + l] = nd.v[l];
     t.diag[(k + 1) * kLanes + l] = nd1.v[l];
     t.sub[k * kLanes + l] = ne.v[l];
@@ -406,10 +415,10 @@ struct Bits {
     }
     t.last[k * kLanes + l] = nr.v[l];
     t.last[(k + 1) * kLanes + l] = nr1.v[l];
-    t.c[l] = c.v[l];
-    t.s[l] = s.v[l];
     t.k[l] = k + 1;
+    if (k + 1 < t.end[l] && t.z[l] != 0.0) next |= LaneMask{1} << l;
   }
+  return next;
 }
 
 // The same bodies compiled three times; a table per instruction set.
@@ -439,8 +448,8 @@ struct Bits {
   ATTR void rotate_##SUFFIX(int n, double* a, double* b, double c, double s) {                    \
     rotate_body(n, a, b, c, s);                                                                   \
   }                                                                                               \
-  ATTR void rotate_lanes_##SUFFIX(TridiagonalLanes& t, const double* on) {                        \
-    rotate_lanes_body(t, on);                                                                     \
+  ATTR LaneMask rotate_lanes_##SUFFIX(TridiagonalLanes& t, LaneMask on, int tick) {               \
+    return rotate_lanes_body(t, on, tick);                                                        \
   }                                                                                               \
   ATTR void divide_masked_##SUFFIX(int n, const double* w, const double* beta, const double* on,  \
                                    double* out) {                                                 \
