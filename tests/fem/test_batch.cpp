@@ -491,8 +491,8 @@ TEST(BatchLanczos, TridiagonalLanesAreEigens) {
 }
 
 // Every result byte for byte, per lane, so that ISAs and lane neighbours can be compared.
-std::vector<double> fingerprint(const Batch& b, const std::vector<int>& lanes_of, int bays) {
-  (void)bays;
+PerLane<std::vector<double>> fingerprint(const Batch& b, const std::vector<int>& lanes_of,
+                                         LaneMask converging = kAllLanes) {
   BatchLdlt f, sturm;
   EXPECT_TRUE(f.analyze(b.pattern));
   PerLane<double> sigma{};
@@ -512,12 +512,12 @@ std::vector<double> fingerprint(const Batch& b, const std::vector<int>& lanes_of
   opt.num_modes.fill(6);
   BatchModes modes;
   batch_lanczos(f, b.pattern, b.m.data(), opt, modes);
-  EXPECT_EQ(modes.converged, kAllLanes);
+  EXPECT_EQ(modes.converged, converging);
   PerLane<Certificate> cert;
   batch_certify(b.pattern, b.k.data(), b.m.data(), modes, modes.converged, 1e-6, sturm, cert);
-  // Lane-major: lane l's numbers, then lane l + 1's.
-  std::vector<double> out;
+  PerLane<std::vector<double>> lanes;
   for (int l = 0; l < kLanes; ++l) {
+    std::vector<double>& out = lanes[l];
     for (const std::vector<double>* v : {&x, &y, &z})
       for (int i = 0; i < b.n; ++i) out.push_back((*v)[i * kLanes + l]);
     out.push_back(ratio[l]);
@@ -530,7 +530,7 @@ std::vector<double> fingerprint(const Batch& b, const std::vector<int>& lanes_of
     out.push_back(cert[l].found);
     out.push_back(static_cast<double>(cert[l].status));
   }
-  return out;
+  return lanes;
 }
 
 TEST(BatchIsa, EveryInstructionSetGivesTheSameBits) {
@@ -539,17 +539,20 @@ TEST(BatchIsa, EveryInstructionSetGivesTheSameBits) {
   EXPECT_EQ(available.back(), "generic");
   const std::string before = batch_isa();
   Batch b(22, iota_lanes());
-  std::vector<double> first;
+  PerLane<std::vector<double>> first;
   for (const std::string& isa : available) {
     ASSERT_TRUE(set_batch_isa(isa.c_str()));
     EXPECT_EQ(batch_isa(), isa);
-    const std::vector<double> now = fingerprint(b, iota_lanes(), 22);
-    if (first.empty()) {
+    const PerLane<std::vector<double>> now = fingerprint(b, iota_lanes());
+    if (first[0].empty()) {
       first = now;
       continue;
     }
-    ASSERT_EQ(now.size(), first.size()) << isa;
-    EXPECT_EQ(std::memcmp(now.data(), first.data(), sizeof(double) * now.size()), 0) << isa;
+    for (int l = 0; l < kLanes; ++l) {
+      ASSERT_EQ(now[l].size(), first[l].size()) << isa;
+      EXPECT_EQ(std::memcmp(now[l].data(), first[l].data(), sizeof(double) * now[l].size()), 0)
+          << isa << " lane " << l;
+    }
   }
   set_batch_isa(before.c_str());
   EXPECT_FALSE(set_batch_isa("sse9"));
@@ -577,31 +580,34 @@ TEST(BatchIsa, EnvironmentForcesALowerOne) {
 TEST(BatchLanes, ALaneDoesNotSeeItsNeighbours) {
   const std::vector<int> base = iota_lanes();
   const Batch b(22, base);
-  const std::vector<double> ref = fingerprint(b, base, 22);
-  const std::size_t per_lane = ref.size() / kLanes;
-  ASSERT_EQ(per_lane * kLanes, ref.size());
+  const PerLane<std::vector<double>> ref = fingerprint(b, base);
+  auto expect_same = [&](const PerLane<std::vector<double>>& now, const std::vector<int>& lanes_of,
+                         LaneMask compare) {
+    for (int l = 0; l < kLanes; ++l) {
+      const int system = lanes_of[l];
+      if (!(compare >> l & 1) || system < 0 || system >= kLanes) continue;
+      // Lane l now holds system `system`, at lane `system` in the reference.
+      ASSERT_EQ(now[l].size(), ref[system].size());
+      EXPECT_EQ(std::memcmp(now[l].data(), ref[system].data(), sizeof(double) * now[l].size()), 0)
+          << "system " << system << " at lane " << l;
+    }
+  };
   // Reversed lanes, and lanes 1, 3, 5 replaced by other systems (stiffer, softer, other mass).
   std::vector<int> reversed(base.rbegin(), base.rend());
   std::vector<int> replaced = base;
   replaced[1] = 40;
   replaced[3] = -3;
   replaced[5] = 17;
-  for (const std::vector<int>& lanes_of : {reversed, replaced}) {
-    const Batch c(22, lanes_of);
-    const std::vector<double> now = fingerprint(c, lanes_of, 22);
-    ASSERT_EQ(now.size() % kLanes, 0u);
-    for (int l = 0; l < kLanes; ++l) {
-      const int system = lanes_of[l];
-      if (system < 0 || system >= kLanes) continue;
-      // Lane l now holds system `system`, at lane `system` in the reference.
-      std::vector<double> mine(now.begin() + l * per_lane, now.begin() + (l + 1) * per_lane);
-      std::vector<double> theirs(ref.begin() + system * per_lane,
-                                 ref.begin() + (system + 1) * per_lane);
-      ASSERT_EQ(mine.size(), theirs.size());
-      EXPECT_EQ(std::memcmp(mine.data(), theirs.data(), sizeof(double) * mine.size()), 0)
-          << "system " << system << " at lane " << l;
-    }
+  for (const std::vector<int>& lanes_of : {reversed, replaced})
+    expect_same(fingerprint(Batch(22, lanes_of), lanes_of), lanes_of, kAllLanes);
+  // Lane 3 not a number, lane 5 negative definite: they fail, the others do not notice.
+  Batch broken(22, base);
+  for (Eigen::Index q = 0; q < broken.pattern.nonZeros(); ++q) {
+    broken.k[q * kLanes + 3] = std::numeric_limits<double>::quiet_NaN();
+    broken.k[q * kLanes + 5] *= -1.0;
   }
+  const LaneMask sound = kAllLanes & ~(LaneMask{1} << 3 | LaneMask{1} << 5);
+  expect_same(fingerprint(broken, base, sound), base, sound);
 }
 
 }  // namespace
