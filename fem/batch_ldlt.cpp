@@ -23,13 +23,26 @@ struct Lanes {
   double v[kLanes];
 };
 
+// Moves of a value of every lane: by memcpy for AVX-512 (one zmm move); element by element (E)
+// for AVX2 and x86-64, where GCC expands a 64-byte memcpy as 16-byte moves through the stack that
+// the wider loads after it cannot forward from.
+template <bool E>
 [[gnu::always_inline]] inline Lanes load(const double* p) {
   Lanes r;
-  std::memcpy(&r, p, sizeof r);
+  if constexpr (E) {
+    for (int l = 0; l < kLanes; ++l) r.v[l] = p[l];
+  } else {
+    std::memcpy(&r, p, sizeof r);
+  }
   return r;
 }
+template <bool E>
 [[gnu::always_inline]] inline void store(double* p, const Lanes& r) {
-  std::memcpy(p, &r, sizeof r);
+  if constexpr (E) {
+    for (int l = 0; l < kLanes; ++l) p[l] = r.v[l];
+  } else {
+    std::memcpy(p, &r, sizeof r);
+  }
 }
 [[gnu::always_inline]] inline const double* at(const double* p, int i) {
   return p + static_cast<std::ptrdiff_t>(i) * kLanes;
@@ -38,12 +51,13 @@ struct Lanes {
   return p + static_cast<std::ptrdiff_t>(i) * kLanes;
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void factorize_body(const Schedule& s, const double* kv,
                                                   const double* mv, const double* sigma, double* lx,
                                                   double* d, double* adiag, double* sqrt_d,
                                                   double* y) {
   Lanes sg{};
-  if (sigma) sg = load(sigma);
+  if (sigma) sg = load<E>(sigma);
   const int* a_beg = s.a_beg.data();
   const int* a_row = s.a_row.data();
   const int* a_src = s.a_src.data();
@@ -54,45 +68,46 @@ struct Lanes {
   const int* r_pos = s.r_pos.data();
   for (int k = 0; k < s.n; ++k) {
     for (int t = a_beg[k]; t < a_beg[k + 1]; ++t) {
-      Lanes a = load(at(kv, a_src[t]));
+      Lanes a = load<E>(at(kv, a_src[t]));
       if (mv) {
-        const Lanes m = load(at(mv, a_src[t]));
+        const Lanes m = load<E>(at(mv, a_src[t]));
         for (int l = 0; l < kLanes; ++l) a.v[l] = a.v[l] - sg.v[l] * m.v[l];
       }
-      store(at(y, a_row[t]), a);
+      store<E>(at(y, a_row[t]), a);
     }
-    Lanes dk = load(at(y, k));
-    store(at(adiag, k), dk);  // 0 where C_kk is not stored: y is zero outside the pattern
-    store(at(y, k), Lanes{});
+    Lanes dk = load<E>(at(y, k));
+    store<E>(at(adiag, k), dk);  // 0 where C_kk is not stored: y is zero outside the pattern
+    store<E>(at(y, k), Lanes{});
     for (int e = r_beg[k]; e < r_beg[k + 1]; ++e) {
       const int i = r_col[e];
       const int pos = r_pos[e];
-      const Lanes yi = load(at(y, i));
-      store(at(y, i), Lanes{});
+      const Lanes yi = load<E>(at(y, i));
+      store<E>(at(y, i), Lanes{});
       for (int p = l_beg[i]; p < pos; ++p) {
         double* yr = at(y, l_row[p]);
-        Lanes v = load(yr);
-        const Lanes lp = load(at(lx, p));
+        Lanes v = load<E>(yr);
+        const Lanes lp = load<E>(at(lx, p));
         for (int l = 0; l < kLanes; ++l) v.v[l] -= lp.v[l] * yi.v[l];
-        store(yr, v);
+        store<E>(yr, v);
       }
-      const Lanes di = load(at(d, i));
+      const Lanes di = load<E>(at(d, i));
       Lanes lki;
       for (int l = 0; l < kLanes; ++l) {
         lki.v[l] = yi.v[l] / di.v[l];
         dk.v[l] -= lki.v[l] * yi.v[l];
       }
-      store(at(lx, pos), lki);
+      store<E>(at(lx, pos), lki);
     }
-    store(at(d, k), dk);
+    store<E>(at(d, k), dk);
     Lanes sq;
     for (int l = 0; l < kLanes; ++l) sq.v[l] = std::sqrt(dk.v[l]);
-    store(at(sqrt_d, k), sq);
+    store<E>(at(sqrt_d, k), sq);
   }
 }
 
 // By rows of L (y_k -= L(k, i) y_i accumulated in registers), not by columns: no chain of
 // stores and reloads of one y_r.
+template <bool E>
 [[gnu::always_inline]] inline void forward_body(const Schedule& s, const double* lx, double* y) {
   const int* r_beg = s.r_beg.data();
   const int* r_col = s.r_col.data();
@@ -101,25 +116,26 @@ struct Lanes {
     Lanes a{}, b{};
     int e = r_beg[k];
     for (; e + 1 < r_beg[k + 1]; e += 2) {
-      const Lanes v0 = load(at(y, r_col[e])), v1 = load(at(y, r_col[e + 1]));
-      const Lanes l0 = load(at(lx, r_pos[e])), l1 = load(at(lx, r_pos[e + 1]));
+      const Lanes v0 = load<E>(at(y, r_col[e])), v1 = load<E>(at(y, r_col[e + 1]));
+      const Lanes l0 = load<E>(at(lx, r_pos[e])), l1 = load<E>(at(lx, r_pos[e + 1]));
       for (int l = 0; l < kLanes; ++l) {
         a.v[l] += l0.v[l] * v0.v[l];
         b.v[l] += l1.v[l] * v1.v[l];
       }
     }
     if (e < r_beg[k + 1]) {
-      const Lanes v0 = load(at(y, r_col[e])), l0 = load(at(lx, r_pos[e]));
+      const Lanes v0 = load<E>(at(y, r_col[e])), l0 = load<E>(at(lx, r_pos[e]));
       for (int l = 0; l < kLanes; ++l) a.v[l] += l0.v[l] * v0.v[l];
     }
-    Lanes yk = load(at(y, k));
+    Lanes yk = load<E>(at(y, k));
     for (int l = 0; l < kLanes; ++l) yk.v[l] -= a.v[l] + b.v[l];
-    store(at(y, k), yk);
+    store<E>(at(y, k), yk);
   }
 }
 
 // Sums of several terms go to two accumulators, even and odd terms: half the chain of
 // dependent additions (the order is fixed, the same on every ISA and in every lane).
+template <bool E>
 [[gnu::always_inline]] inline void backward_body(const Schedule& s, const double* lx, double* y) {
   const int* l_beg = s.l_beg.data();
   const int* l_row = s.l_row.data();
@@ -127,61 +143,64 @@ struct Lanes {
     Lanes a{}, b{};
     int p = l_beg[j];
     for (; p + 1 < l_beg[j + 1]; p += 2) {
-      const Lanes v0 = load(at(y, l_row[p])), v1 = load(at(y, l_row[p + 1]));
-      const Lanes l0 = load(at(lx, p)), l1 = load(at(lx, p + 1));
+      const Lanes v0 = load<E>(at(y, l_row[p])), v1 = load<E>(at(y, l_row[p + 1]));
+      const Lanes l0 = load<E>(at(lx, p)), l1 = load<E>(at(lx, p + 1));
       for (int l = 0; l < kLanes; ++l) {
         a.v[l] += l0.v[l] * v0.v[l];
         b.v[l] += l1.v[l] * v1.v[l];
       }
     }
     if (p < l_beg[j + 1]) {
-      const Lanes v0 = load(at(y, l_row[p])), l0 = load(at(lx, p));
+      const Lanes v0 = load<E>(at(y, l_row[p])), l0 = load<E>(at(lx, p));
       for (int l = 0; l < kLanes; ++l) a.v[l] += l0.v[l] * v0.v[l];
     }
-    Lanes yj = load(at(y, j));
+    Lanes yj = load<E>(at(y, j));
     for (int l = 0; l < kLanes; ++l) yj.v[l] -= a.v[l] + b.v[l];
-    store(at(y, j), yj);
+    store<E>(at(y, j), yj);
   }
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void divide_body(int n, const double* d, double* y) {
   for (int i = 0; i < n; ++i) {
-    Lanes v = load(at(y, i));
-    const Lanes di = load(at(d, i));
+    Lanes v = load<E>(at(y, i));
+    const Lanes di = load<E>(at(d, i));
     for (int l = 0; l < kLanes; ++l) v.v[l] /= di.v[l];
-    store(at(y, i), v);
+    store<E>(at(y, i), v);
   }
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void gather_body(int n, const int* perm, const double* b, double* y) {
-  for (int k = 0; k < n; ++k) store(at(y, k), load(at(b, perm[k])));
+  for (int k = 0; k < n; ++k) store<E>(at(y, k), load<E>(at(b, perm[k])));
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void scatter_body(int n, const int* perm, const double* y,
                                                 double* x) {
-  for (int k = 0; k < n; ++k) store(at(x, perm[k]), load(at(y, k)));
+  for (int k = 0; k < n; ++k) store<E>(at(x, perm[k]), load<E>(at(y, k)));
 }
 
 // y_j = A_jj x_j + sum over the neighbours i of j of A_ij x_i, in registers (LowerTriangle's
 // rows of both triangles, values from the lower one); NC vectors at once share the loads of A.
-template <int NC>
+template <bool E, int NC>
 [[gnu::always_inline]] inline void symv_block(int n, const int* outer, const int* inner,
                                               const double* diag, const double* values,
                                               const double* x, double* y, std::ptrdiff_t stride) {
   for (int j = 0; j < n; ++j) {
-    const Lanes a = load(at(diag, j));
+    const Lanes a = load<E>(at(diag, j));
     Lanes yj[NC];
     for (int c = 0; c < NC; ++c) {
-      const Lanes xj = load(at(x + c * stride, j));
+      const Lanes xj = load<E>(at(x + c * stride, j));
       for (int l = 0; l < kLanes; ++l) yj[c].v[l] = a.v[l] * xj.v[l];
     }
     Lanes odd[NC] = {};
     int p = outer[j];
     for (; p + 1 < outer[j + 1]; p += 2) {
-      const Lanes a0 = load(at(values, p)), a1 = load(at(values, p + 1));
+      const Lanes a0 = load<E>(at(values, p)), a1 = load<E>(at(values, p + 1));
       const int i0 = inner[p], i1 = inner[p + 1];
       for (int c = 0; c < NC; ++c) {
-        const Lanes x0 = load(at(x + c * stride, i0)), x1 = load(at(x + c * stride, i1));
+        const Lanes x0 = load<E>(at(x + c * stride, i0)), x1 = load<E>(at(x + c * stride, i1));
         for (int l = 0; l < kLanes; ++l) {
           yj[c].v[l] += a0.v[l] * x0.v[l];
           odd[c].v[l] += a1.v[l] * x1.v[l];
@@ -189,96 +208,118 @@ template <int NC>
       }
     }
     if (p < outer[j + 1]) {
-      const Lanes a0 = load(at(values, p));
+      const Lanes a0 = load<E>(at(values, p));
       for (int c = 0; c < NC; ++c) {
-        const Lanes x0 = load(at(x + c * stride, inner[p]));
+        const Lanes x0 = load<E>(at(x + c * stride, inner[p]));
         for (int l = 0; l < kLanes; ++l) yj[c].v[l] += a0.v[l] * x0.v[l];
       }
     }
     for (int c = 0; c < NC; ++c) {
       for (int l = 0; l < kLanes; ++l) yj[c].v[l] += odd[c].v[l];
-      store(at(y + c * stride, j), yj[c]);
+      store<E>(at(y + c * stride, j), yj[c]);
     }
   }
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void symv_body(int n, const int* outer, const int* inner,
                                              const double* diag, const double* values,
                                              const double* x, double* y, int cols) {
   const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
   int c = 0;
   for (; c + 4 <= cols; c += 4)
-    symv_block<4>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+    symv_block<E, 4>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
   for (; c + 2 <= cols; c += 2)
-    symv_block<2>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+    symv_block<E, 2>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
   for (; c < cols; ++c)
-    symv_block<1>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+    symv_block<E, 1>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void dot_body(int n, const double* a, const double* b, double* out) {
   Lanes s0{}, s1{};
   int i = 0;
   for (; i + 1 < n; i += 2) {
-    const Lanes x0 = load(at(a, i)), z0 = load(at(b, i));
-    const Lanes x1 = load(at(a, i + 1)), z1 = load(at(b, i + 1));
+    const Lanes x0 = load<E>(at(a, i)), z0 = load<E>(at(b, i));
+    const Lanes x1 = load<E>(at(a, i + 1)), z1 = load<E>(at(b, i + 1));
     for (int l = 0; l < kLanes; ++l) {
       s0.v[l] += x0.v[l] * z0.v[l];
       s1.v[l] += x1.v[l] * z1.v[l];
     }
   }
   if (i < n) {
-    const Lanes x0 = load(at(a, i)), z0 = load(at(b, i));
+    const Lanes x0 = load<E>(at(a, i)), z0 = load<E>(at(b, i));
     for (int l = 0; l < kLanes; ++l) s0.v[l] += x0.v[l] * z0.v[l];
   }
   for (int l = 0; l < kLanes; ++l) s0.v[l] += s1.v[l];
-  store(out, s0);
+  store<E>(out, s0);
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void axpy_body(int n, const double* alpha, const double* x,
                                              double* y) {
-  const Lanes al = load(alpha);
+  const Lanes al = load<E>(alpha);
   for (int i = 0; i < n; ++i) {
-    const Lanes xi = load(at(x, i));
-    Lanes yi = load(at(y, i));
+    const Lanes xi = load<E>(at(x, i));
+    Lanes yi = load<E>(at(y, i));
     for (int l = 0; l < kLanes; ++l) yi.v[l] -= al.v[l] * xi.v[l];
-    store(at(y, i), yi);
+    store<E>(at(y, i), yi);
   }
 }
 
 // h_c = V_c . w four columns at a time (four independent sums sharing the loads of w), then
-// w -= V_c h_c column after column, four at a time.
+// w -= V_c h_c column after column, four at a time. Named accumulators, not arrays: GCC keeps
+// these in registers.
+template <bool E>
 [[gnu::always_inline]] inline void orthogonalize_body(int n, int cols, const double* V, double* w,
                                                       double* h) {
   const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
   int c = 0;
   for (; c + 4 <= cols; c += 4) {
-    const double* v = V + c * stride;
-    Lanes s[4] = {};
+    const double* v0 = V + c * stride;
+    const double* v1 = v0 + stride;
+    const double* v2 = v1 + stride;
+    const double* v3 = v2 + stride;
+    Lanes s0{}, s1{}, s2{}, s3{};
     for (int i = 0; i < n; ++i) {
-      const Lanes wi = load(at(w, i));
-      for (int q = 0; q < 4; ++q) {
-        const Lanes vi = load(at(v + q * stride, i));
-        for (int l = 0; l < kLanes; ++l) s[q].v[l] += vi.v[l] * wi.v[l];
+      const Lanes wi = load<E>(at(w, i));
+      const Lanes a0 = load<E>(at(v0, i)), a1 = load<E>(at(v1, i)), a2 = load<E>(at(v2, i)),
+                  a3 = load<E>(at(v3, i));
+      for (int l = 0; l < kLanes; ++l) {
+        s0.v[l] += a0.v[l] * wi.v[l];
+        s1.v[l] += a1.v[l] * wi.v[l];
+        s2.v[l] += a2.v[l] * wi.v[l];
+        s3.v[l] += a3.v[l] * wi.v[l];
       }
     }
-    for (int q = 0; q < 4; ++q) store(at(h, c + q), s[q]);
+    store<E>(at(h, c), s0);
+    store<E>(at(h, c + 1), s1);
+    store<E>(at(h, c + 2), s2);
+    store<E>(at(h, c + 3), s3);
   }
-  for (; c < cols; ++c) dot_body(n, V + c * stride, w, at(h, c));
+  for (; c < cols; ++c) dot_body<E>(n, V + c * stride, w, at(h, c));
   c = 0;
   for (; c + 4 <= cols; c += 4) {
-    const double* v = V + c * stride;
-    Lanes hc[4];
-    for (int q = 0; q < 4; ++q) hc[q] = load(at(h, c + q));
+    const double* v0 = V + c * stride;
+    const double* v1 = v0 + stride;
+    const double* v2 = v1 + stride;
+    const double* v3 = v2 + stride;
+    const Lanes h0 = load<E>(at(h, c)), h1 = load<E>(at(h, c + 1)), h2 = load<E>(at(h, c + 2)),
+                h3 = load<E>(at(h, c + 3));
     for (int i = 0; i < n; ++i) {
-      Lanes wi = load(at(w, i));
-      for (int q = 0; q < 4; ++q) {
-        const Lanes vi = load(at(v + q * stride, i));
-        for (int l = 0; l < kLanes; ++l) wi.v[l] -= vi.v[l] * hc[q].v[l];
+      Lanes wi = load<E>(at(w, i));
+      const Lanes a0 = load<E>(at(v0, i)), a1 = load<E>(at(v1, i)), a2 = load<E>(at(v2, i)),
+                  a3 = load<E>(at(v3, i));
+      for (int l = 0; l < kLanes; ++l) {
+        wi.v[l] -= a0.v[l] * h0.v[l];
+        wi.v[l] -= a1.v[l] * h1.v[l];
+        wi.v[l] -= a2.v[l] * h2.v[l];
+        wi.v[l] -= a3.v[l] * h3.v[l];
       }
-      store(at(w, i), wi);
+      store<E>(at(w, i), wi);
     }
   }
-  for (; c < cols; ++c) axpy_body(n, at(h, c), V + c * stride, w);
+  for (; c < cols; ++c) axpy_body<E>(n, at(h, c), V + c * stride, w);
 }
 
 // Lane selections as bit masks: a compare-and-select per lane would become branches.
@@ -304,41 +345,54 @@ struct Bits {
   return x;
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void divide_masked_body(int n, const double* w, const double* beta,
                                                       const double* on, double* out) {
   const Bits m = mask_of(on);
-  const Lanes b = load(beta);
+  const Lanes b = load<E>(beta);
   Lanes safe;
   for (int l = 0; l < kLanes; ++l) safe.v[l] = on[l] != 0.0 ? b.v[l] : 1.0;
   for (int i = 0; i < n; ++i) {
-    const Lanes wi = load(at(w, i));
+    const Lanes wi = load<E>(at(w, i));
     Lanes q;
     for (int l = 0; l < kLanes; ++l) q.v[l] = wi.v[l] / safe.v[l];
     Bits r = bits(q);
     for (int l = 0; l < kLanes; ++l) r.v[l] &= m.v[l];
-    store(at(out, i), lanes(r));
+    store<E>(at(out, i), lanes(r));
   }
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void accumulate_masked_body(int n, const double* v, const double* y,
                                                           const double* on, double* x) {
   const Bits m = mask_of(on);
-  const Lanes c = load(y);
+  const Lanes c = load<E>(y);
   for (int i = 0; i < n; ++i) {
-    const Lanes vi = load(at(v, i));
-    const Lanes xi = load(at(x, i));
+    const Lanes vi = load<E>(at(v, i));
+    const Lanes xi = load<E>(at(x, i));
     Lanes sum;
     for (int l = 0; l < kLanes; ++l) sum.v[l] = xi.v[l] + vi.v[l] * c.v[l];
     const Bits sb = bits(sum), xb = bits(xi);
     Bits r;
     for (int l = 0; l < kLanes; ++l) r.v[l] = (sb.v[l] & m.v[l]) | (xb.v[l] & ~m.v[l]);
-    store(at(x, i), lanes(r));
+    store<E>(at(x, i), lanes(r));
   }
 }
 
-[[gnu::always_inline]] inline void rotate_body(int n, double* __restrict a, double* __restrict b,
-                                               double c, double s) {
-  for (int i = 0; i < n; ++i) {
+template <bool E>
+[[gnu::always_inline]] inline void rotate_body(int n, double* a, double* b, double c, double s) {
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    const Lanes x = load<E>(a + i), y = load<E>(b + i);
+    Lanes u, v;
+    for (int l = 0; l < kLanes; ++l) {
+      u.v[l] = c * x.v[l] + (-s) * y.v[l];
+      v.v[l] = -(-s) * x.v[l] + c * y.v[l];
+    }
+    store<E>(a + i, u);
+    store<E>(b + i, v);
+  }
+  for (; i < n; ++i) {
     const double x = a[i], y = b[i];
     a[i] = c * x + (-s) * y;
     b[i] = -(-s) * x + c * y;
@@ -348,6 +402,7 @@ struct Bits {
 // One implicit QR step's rotation in every lane: Eigen's makeGivens(x, z) with z != 0 (its
 // p == 0 case gives the bits of its |p| <= |q| case), tridiagonal_qr_step's bulge chase, and
 // applyOnTheRight on the last row.
+template <bool E>
 [[gnu::always_inline]] inline LaneMask rotate_lanes_body(TridiagonalLanes& t, LaneMask on,
                                                          int tick) {
   int kk[kLanes], lo[kLanes], hi[kLanes];
@@ -422,51 +477,51 @@ struct Bits {
 }
 
 // The same bodies compiled three times; a table per instruction set.
-#define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX)                                                      \
+#define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX, E)                                                   \
   ATTR void factorize_##SUFFIX(const Schedule& s, const double* k, const double* m,               \
                                const double* sigma, double* lx, double* d, double* adiag,         \
                                double* sqrt_d, double* y) {                                       \
-    factorize_body(s, k, m, sigma, lx, d, adiag, sqrt_d, y);                                      \
+    factorize_body<E>(s, k, m, sigma, lx, d, adiag, sqrt_d, y);                                   \
   }                                                                                               \
   ATTR void forward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                    \
-    forward_body(s, lx, y);                                                                       \
+    forward_body<E>(s, lx, y);                                                                    \
   }                                                                                               \
   ATTR void backward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                   \
-    backward_body(s, lx, y);                                                                      \
+    backward_body<E>(s, lx, y);                                                                   \
   }                                                                                               \
-  ATTR void divide_##SUFFIX(int n, const double* d, double* y) { divide_body(n, d, y); }          \
+  ATTR void divide_##SUFFIX(int n, const double* d, double* y) { divide_body<E>(n, d, y); }       \
   ATTR void gather_##SUFFIX(int n, const int* perm, const double* b, double* y) {                 \
-    gather_body(n, perm, b, y);                                                                   \
+    gather_body<E>(n, perm, b, y);                                                                \
   }                                                                                               \
   ATTR void scatter_##SUFFIX(int n, const int* perm, const double* y, double* x) {                \
-    scatter_body(n, perm, y, x);                                                                  \
+    scatter_body<E>(n, perm, y, x);                                                               \
   }                                                                                               \
   ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* diag,          \
                           const double* values, const double* x, double* y, int cols) {           \
-    symv_body(n, outer, inner, diag, values, x, y, cols);                                         \
+    symv_body<E>(n, outer, inner, diag, values, x, y, cols);                                      \
   }                                                                                               \
   ATTR void rotate_##SUFFIX(int n, double* a, double* b, double c, double s) {                    \
-    rotate_body(n, a, b, c, s);                                                                   \
+    rotate_body<E>(n, a, b, c, s);                                                                \
   }                                                                                               \
   ATTR LaneMask rotate_lanes_##SUFFIX(TridiagonalLanes& t, LaneMask on, int tick) {               \
-    return rotate_lanes_body(t, on, tick);                                                        \
+    return rotate_lanes_body<E>(t, on, tick);                                                     \
   }                                                                                               \
   ATTR void divide_masked_##SUFFIX(int n, const double* w, const double* beta, const double* on,  \
                                    double* out) {                                                 \
-    divide_masked_body(n, w, beta, on, out);                                                      \
+    divide_masked_body<E>(n, w, beta, on, out);                                                   \
   }                                                                                               \
   ATTR void accumulate_masked_##SUFFIX(int n, const double* v, const double* y, const double* on, \
                                        double* x) {                                               \
-    accumulate_masked_body(n, v, y, on, x);                                                       \
+    accumulate_masked_body<E>(n, v, y, on, x);                                                    \
   }                                                                                               \
   ATTR void dot_##SUFFIX(int n, const double* a, const double* b, double* out) {                  \
-    dot_body(n, a, b, out);                                                                       \
+    dot_body<E>(n, a, b, out);                                                                    \
   }                                                                                               \
   ATTR void axpy_##SUFFIX(int n, const double* alpha, const double* x, double* y) {               \
-    axpy_body(n, alpha, x, y);                                                                    \
+    axpy_body<E>(n, alpha, x, y);                                                                 \
   }                                                                                               \
   ATTR void orthogonalize_##SUFFIX(int n, int cols, const double* V, double* w, double* h) {      \
-    orthogonalize_body(n, cols, V, w, h);                                                         \
+    orthogonalize_body<E>(n, cols, V, w, h);                                                      \
   }                                                                                               \
   constexpr Kernels kernels_##SUFFIX{#SUFFIX,                                                     \
                                      factorize_##SUFFIX,                                          \
@@ -486,13 +541,21 @@ struct Bits {
 
 #if defined(__clang__)
 #define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq"), min_vector_width(512)))
+#define STIFFMAP_AVX2 __attribute__((target("avx2")))
+#define STIFFMAP_GENERIC
 #else
 #define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq,prefer-vector-width=512")))
+// With element moves GCC would also vectorise the loops over the entries, interleaving 8 entries
+// of 8 lanes with permutes: only across the lanes (SLP) there.
+#define STIFFMAP_AVX2 __attribute__((target("avx2"), optimize("no-tree-loop-vectorize")))
+#define STIFFMAP_GENERIC __attribute__((optimize("no-tree-loop-vectorize")))
 #endif
-STIFFMAP_BATCH_KERNELS(STIFFMAP_AVX512, avx512)
+STIFFMAP_BATCH_KERNELS(STIFFMAP_AVX512, avx512, false)
+STIFFMAP_BATCH_KERNELS(STIFFMAP_AVX2, avx2, true)
+STIFFMAP_BATCH_KERNELS(STIFFMAP_GENERIC, generic, true)
+#undef STIFFMAP_GENERIC
+#undef STIFFMAP_AVX2
 #undef STIFFMAP_AVX512
-STIFFMAP_BATCH_KERNELS(__attribute__((target("avx2"))), avx2)
-STIFFMAP_BATCH_KERNELS(, generic)
 #undef STIFFMAP_BATCH_KERNELS
 
 bool supported(std::string_view isa) {
