@@ -115,12 +115,12 @@ void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes) {
     }
     const std::size_t need = static_cast<std::size_t>(tick + 1) * kLanes;
     if (t.log_k.size() < need) {
-      const std::size_t size = std::max<std::size_t>(2 * t.log_k.size(), need);
-      t.log_k.resize(size);
-      t.log_c.resize(size);
-      t.log_s.resize(size);
+      const std::size_t size = std::max<std::size_t>(2 * t.log_k.size(), 4 * t.m * t.m * kLanes);
+      t.log_k.resize(std::max(size, need));
+      t.log_c.resize(std::max(size, need));
+      t.log_s.resize(std::max(size, need));
     }
-    run = kern.rotate_lanes(t, run, tick++);
+    run = kern.rotate_lanes(t, run, tick);
   }
   t.ticks = tick;
 }

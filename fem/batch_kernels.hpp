@@ -69,9 +69,9 @@ struct Kernels {
   void (*accumulate_masked)(int n, const double* v, const double* y, const double* on, double* x);
   // Columns a, b of n: Eigen's applyOnTheRight of the Givens rotation (c, s) on them.
   void (*rotate)(int n, double* a, double* b, double c, double s);
-  // One QR rotation in each lane of `on` (solve_tridiagonal_lanes), logged at `tick`; returns
-  // the lanes whose sweep goes on.
-  LaneMask (*rotate_lanes)(TridiagonalLanes& t, LaneMask on, int tick);
+  // QR rotations in the lanes of `on` (solve_tridiagonal_lanes), logged from `tick` on (advanced),
+  // for as long as every sweep goes on and the log has room; returns the lanes whose sweep does.
+  LaneMask (*rotate_lanes)(TridiagonalLanes& t, LaneMask on, int& tick);
 };
 
 // A symmetric matrix from the lower triangle of a compressed column pattern (full or lower

@@ -404,76 +404,93 @@ template <bool E>
 // applyOnTheRight on the last row.
 template <bool E>
 [[gnu::always_inline]] inline LaneMask rotate_lanes_body(TridiagonalLanes& t, LaneMask on,
-                                                         int tick) {
-  int kk[kLanes], lo[kLanes], hi[kLanes];
+                                                         int& tick) {
+  int kk[kLanes], hi[kLanes];
   Lanes x, z, dk, dk1, ek, ekm1, ekp1, rk, rk1;
   for (int l = 0; l < kLanes; ++l) {
     const bool active = on >> l & 1;
     kk[l] = active ? t.k[l] : 0;
-    lo[l] = active && kk[l] > t.start[l] ? kk[l] - 1 : kk[l];
+    const int lo = active && kk[l] > t.start[l] ? kk[l] - 1 : kk[l];
     hi[l] = active && kk[l] < t.end[l] - 1 ? kk[l] + 1 : kk[l];
     x.v[l] = active ? t.x[l] : 1.0;
     z.v[l] = active ? t.z[l] : 1.0;
-  }
-  for (int l = 0; l < kLanes; ++l) {
     dk.v[l] = t.diag[kk[l] * kLanes + l];
-    dk1.v[l] = t.diag[(kk[l] + 1) * kLanes + l];
     ek.v[l] = t.sub[kk[l] * kLanes + l];
-    ekm1.v[l] = t.sub[lo[l] * kLanes + l];
-    ekp1.v[l] = t.sub[hi[l] * kLanes + l];
+    ekm1.v[l] = t.sub[lo * kLanes + l];
     rk.v[l] = t.last[kk[l] * kLanes + l];
-    rk1.v[l] = t.last[(kk[l] + 1) * kLanes + l];
   }
-  Lanes c, s, nd, nd1, ne, nem1, nz, nep1, nr, nr1;
-  for (int l = 0; l < kLanes; ++l) {
-    const double p = x.v[l], q = z.v[l];
-    const bool big = std::abs(p) > std::abs(q);
-    const double tq = (big ? q : p) / (big ? p : q);
-    double u = std::sqrt(1.0 + tq * tq);
-    u = (big ? p : q) < 0.0 ? -u : u;
-    const double r = 1.0 / u;
-    c.v[l] = big ? r : tq * r;
-    s.v[l] = big ? -(tq * r) : -r;
-  }
-  for (int l = 0; l < kLanes; ++l) {
-    const double cl = c.v[l], sl = s.v[l];
-    const double sdk = sl * dk.v[l] + cl * ek.v[l];
-    const double dkp1 = sl * ek.v[l] + cl * dk1.v[l];
-    nd.v[l] = cl * (cl * dk.v[l] - sl * ek.v[l]) - sl * (cl * ek.v[l] - sl * dk1.v[l]);
-    nd1.v[l] = sl * sdk + cl * dkp1;
-    ne.v[l] = cl * sdk - sl * dkp1;
-    nem1.v[l] = cl * ekm1.v[l] - sl * z.v[l];
-    nz.v[l] = -sl * ekp1.v[l];
-    nep1.v[l] = cl * ekp1.v[l];
-    nr.v[l] = cl * rk.v[l] + (-sl) * rk1.v[l];
-    nr1.v[l] = -(-sl) * rk.v[l] + cl * rk1.v[l];
-  }
-  int* log_k = t.log_k.data() + tick * kLanes;
-  double* log_c = t.log_c.data() + tick * kLanes;
-  double* log_s = t.log_s.data() + tick * kLanes;
-  LaneMask next = 0;
-  for (int l = 0; l < kLanes; ++l) {
-    log_k[l] = -1;
-    if (!(on >> l & 1)) continue;
-    const int k = kk[l];
-    log_k[l] = k;
-    log_c[l] = c.v[l];
-    log_s[l] = s.v[l];
-    t.diag[k * kLanes + l] = nd.v[l];
-    t.diag[(k + 1) * kLanes + l] = nd1.v[l];
-    t.sub[k * kLanes + l] = ne.v[l];
-    if (k > t.start[l]) t.sub[(k - 1) * kLanes + l] = nem1.v[l];
-    t.x[l] = ne.v[l];
-    if (k < t.end[l] - 1) {
-      t.z[l] = nz.v[l];
-      t.sub[(k + 1) * kLanes + l] = nep1.v[l];
+  const int ticks = static_cast<int>(t.log_k.size() / kLanes);
+  for (;;) {
+    for (int l = 0; l < kLanes; ++l) {
+      dk1.v[l] = t.diag[(kk[l] + 1) * kLanes + l];
+      ekp1.v[l] = t.sub[hi[l] * kLanes + l];
+      rk1.v[l] = t.last[(kk[l] + 1) * kLanes + l];
     }
-    t.last[k * kLanes + l] = nr.v[l];
-    t.last[(k + 1) * kLanes + l] = nr1.v[l];
-    t.k[l] = k + 1;
-    if (k + 1 < t.end[l] && t.z[l] != 0.0) next |= LaneMask{1} << l;
+    Lanes c, s, nd, nd1, ne, nem1, nz, nep1, nr, nr1;
+    for (int l = 0; l < kLanes; ++l) {
+      const double p = x.v[l], q = z.v[l];
+      const bool big = std::abs(p) > std::abs(q);
+      const double tq = (big ? q : p) / (big ? p : q);
+      double u = std::sqrt(1.0 + tq * tq);
+      u = (big ? p : q) < 0.0 ? -u : u;
+      const double r = 1.0 / u;
+      c.v[l] = big ? r : tq * r;
+      s.v[l] = big ? -(tq * r) : -r;
+    }
+    for (int l = 0; l < kLanes; ++l) {
+      const double cl = c.v[l], sl = s.v[l];
+      const double sdk = sl * dk.v[l] + cl * ek.v[l];
+      const double dkp1 = sl * ek.v[l] + cl * dk1.v[l];
+      nd.v[l] = cl * (cl * dk.v[l] - sl * ek.v[l]) - sl * (cl * ek.v[l] - sl * dk1.v[l]);
+      nd1.v[l] = sl * sdk + cl * dkp1;
+      ne.v[l] = cl * sdk - sl * dkp1;
+      nem1.v[l] = cl * ekm1.v[l] - sl * z.v[l];
+      nz.v[l] = -sl * ekp1.v[l];
+      nep1.v[l] = cl * ekp1.v[l];
+      nr.v[l] = cl * rk.v[l] + (-sl) * rk1.v[l];
+      nr1.v[l] = -(-sl) * rk.v[l] + cl * rk1.v[l];
+    }
+    int* log_k = t.log_k.data() + tick * kLanes;
+    double* log_c = t.log_c.data() + tick * kLanes;
+    double* log_s = t.log_s.data() + tick * kLanes;
+    ++tick;
+    LaneMask next = 0;
+    for (int l = 0; l < kLanes; ++l) {
+      log_k[l] = -1;
+      if (!(on >> l & 1)) continue;
+      const int k = kk[l];
+      log_k[l] = k;
+      log_c[l] = c.v[l];
+      log_s[l] = s.v[l];
+      t.diag[k * kLanes + l] = nd.v[l];
+      t.diag[(k + 1) * kLanes + l] = nd1.v[l];
+      t.sub[k * kLanes + l] = ne.v[l];
+      if (k > t.start[l]) t.sub[(k - 1) * kLanes + l] = nem1.v[l];
+      t.x[l] = ne.v[l];
+      if (k < t.end[l] - 1) {
+        t.z[l] = nz.v[l];
+        t.sub[(k + 1) * kLanes + l] = nep1.v[l];
+      }
+      t.last[k * kLanes + l] = nr.v[l];
+      t.last[(k + 1) * kLanes + l] = nr1.v[l];
+      t.k[l] = k + 1;
+      if (k + 1 < t.end[l] && t.z[l] != 0.0) next |= LaneMask{1} << l;
+    }
+    // Every sweep goes on: the next rotation's inputs are this one's outputs, kept in registers
+    // rather than reloaded from the stores just made.
+    if (next != on || tick >= ticks) return next;
+    for (int l = 0; l < kLanes; ++l) {
+      const bool active = on >> l & 1;
+      kk[l] = active ? kk[l] + 1 : 0;
+      hi[l] = active && kk[l] < t.end[l] - 1 ? kk[l] + 1 : kk[l];
+    }
+    dk = nd1;
+    ek = nep1;
+    ekm1 = ne;
+    x = ne;
+    z = nz;
+    rk = nr1;
   }
-  return next;
 }
 
 // The same bodies compiled three times; a table per instruction set.
@@ -503,7 +520,7 @@ template <bool E>
   ATTR void rotate_##SUFFIX(int n, double* a, double* b, double c, double s) {                    \
     rotate_body<E>(n, a, b, c, s);                                                                \
   }                                                                                               \
-  ATTR LaneMask rotate_lanes_##SUFFIX(TridiagonalLanes& t, LaneMask on, int tick) {               \
+  ATTR LaneMask rotate_lanes_##SUFFIX(TridiagonalLanes& t, LaneMask on, int& tick) {              \
     return rotate_lanes_body<E>(t, on, tick);                                                     \
   }                                                                                               \
   ATTR void divide_masked_##SUFFIX(int n, const double* w, const double* beta, const double* on,  \
