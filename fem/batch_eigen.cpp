@@ -1,6 +1,5 @@
 #include <Spectra/Util/SimpleRandom.h>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Jacobi>
 #include <algorithm>
 #include <bit>
