@@ -148,8 +148,9 @@ void expect_same_solution(const SparseMatrix& K, const Eigen::VectorXd& b, const
                           const Eigen::VectorXd& ref, const std::string& what) {
   const double r = (K * x - b).norm(), r_ref = (K * ref - b).norm();
   EXPECT_LE(r, 4 * std::max(r_ref, kEps * b.norm())) << what;
-  const double bound = (r + r_ref) / lowest_eigenvalue(K);
-  EXPECT_LE((x - ref).norm(), std::max(1e-12 * ref.norm(), bound)) << what;
+  const double diff = (x - ref).norm();
+  if (diff <= 1e-12 * ref.norm()) return;
+  EXPECT_LE(diff, (r + r_ref) / lowest_eigenvalue(K)) << what;
 }
 
 std::vector<std::string> isas() {
