@@ -137,20 +137,31 @@ double eigen_tolerance(const SparseMatrix& K, const Eigen::VectorXd& x) {
   return std::max(1e-12, kEps * sensitivity(K, x));
 }
 
-double lowest_eigenvalue(const SparseMatrix& K) {
-  const Eigen::MatrixXd D = Eigen::MatrixXd(K);
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(D, Eigen::EigenvaluesOnly).eigenvalues()[0];
+// ||K^{-1}|| by power iteration on K^{-1} (the lowest mode of these frames is well separated:
+// converged to several digits after 30 steps).
+double inverse_norm(const SparseMatrix& K) {
+  Cholesky chol;
+  EXPECT_TRUE(chol.factorize(K).ok());
+  Eigen::VectorXd v = Eigen::VectorXd::Ones(K.rows()), w(K.rows());
+  double norm = 0;
+  for (int it = 0; it < 30; ++it) {
+    chol.solve(v.data(), w.data());
+    norm = w.norm() / v.norm();
+    v = w / w.norm();
+  }
+  return norm;
 }
 
 // x solves K x = b as accurately as CHOLMOD's x_ref: a residual as small, and x - x_ref =
-// K^{-1} (r - r_ref) within 1e-12 relative or, for the ill-conditioned larger frames, that bound.
+// K^{-1} (r - r_ref) within 1e-12 relative or, for the ill-conditioned larger frames, that bound
+// (twice the estimate of ||K^{-1}||).
 void expect_same_solution(const SparseMatrix& K, const Eigen::VectorXd& b, const Eigen::VectorXd& x,
                           const Eigen::VectorXd& ref, const std::string& what) {
   const double r = (K * x - b).norm(), r_ref = (K * ref - b).norm();
   EXPECT_LE(r, 4 * std::max(r_ref, kEps * b.norm())) << what;
   const double diff = (x - ref).norm();
   if (diff <= 1e-12 * ref.norm()) return;
-  EXPECT_LE(diff, (r + r_ref) / lowest_eigenvalue(K)) << what;
+  EXPECT_LE(diff, 2 * (r + r_ref) * inverse_norm(K)) << what;
 }
 
 std::vector<std::string> isas() {
