@@ -9,6 +9,8 @@ foreach(src ${benches})
     set(lib output)  # the renderer alone: no solver libraries to build
   elseif(module STREQUAL "lumped")
     set(lib lumped)  # the lumped model and the mechanism alone
+  elseif(module STREQUAL "fem")
+    set(lib fem)  # the FE core alone
   endif()
   target_link_libraries(${name} PRIVATE ${lib} benchmark::benchmark stiffmap_warnings)
 endforeach()

@@ -1,7 +1,8 @@
 #include <Spectra/Util/SimpleRandom.h>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Jacobi>
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -12,8 +13,138 @@
 
 namespace stiffmap::fem {
 
+namespace batch_detail {
+
+namespace {
+
+void sort_lane(TridiagonalLanes& t, int l) {
+  auto D = [&](int i) -> double& { return t.diag[i * kLanes + l]; };
+  auto R = [&](int i) -> double& { return t.last[i * kLanes + l]; };
+  for (int i = 0; i + 1 < t.m; ++i) {
+    int m = i;
+    for (int j = i + 1; j < t.m; ++j)
+      if (D(j) < D(m)) m = j;
+    if (m == i) continue;
+    std::swap(D(i), D(m));
+    std::swap(R(i), R(m));
+    t.swaps[l].emplace_back(i, m);
+  }
+}
+
+// The top of Eigen's loop for lane l: deflation, the unreduced block at the end, the shift.
+void scan_lane(TridiagonalLanes& t, int l) {
+  auto D = [&](int i) -> double& { return t.diag[i * kLanes + l]; };
+  auto E = [&](int i) -> double& { return t.sub[i * kLanes + l]; };
+  int& start = t.start[l];
+  int& end = t.end[l];
+  if (end > 0) {
+    const double zero = std::numeric_limits<double>::min();
+    const double precision_inv = 1.0 / std::numeric_limits<double>::epsilon();
+    for (int i = start; i < end; ++i) {
+      if (std::abs(E(i)) < zero) {
+        E(i) = 0.0;
+      } else {
+        const double scaled = precision_inv * E(i);
+        if (scaled * scaled <= std::abs(D(i)) + std::abs(D(i + 1))) E(i) = 0.0;
+      }
+    }
+    while (end > 0 && E(end - 1) == 0.0) end--;
+  }
+  if (end <= 0) {
+    sort_lane(t, l);
+    t.phase[l] = TridiagonalLanes::Phase::Done;
+    return;
+  }
+  if (++t.iter[l] > 30 * t.m) {  // SelfAdjointEigenSolver::m_maxIterations * n
+    t.phase[l] = TridiagonalLanes::Phase::Failed;
+    return;
+  }
+  start = end - 1;
+  while (start > 0 && E(start - 1) != 0) start--;
+  const double td = (D(end - 1) - D(end)) * 0.5;
+  const double e = E(end - 1);
+  double mu = D(end);
+  if (td == 0.0) {
+    mu -= std::abs(e);
+  } else if (e != 0.0) {
+    const double e2 = e * e;
+    const double h = Eigen::numext::hypot(td, e);
+    if (e2 == 0.0)
+      mu -= e / ((td + (td > 0.0 ? h : -h)) / e);
+    else
+      mu -= e2 / (td + (td > 0.0 ? h : -h));
+  }
+  t.x[l] = D(start) - mu;
+  t.z[l] = E(start);
+  t.k[l] = start;
+  t.phase[l] = TridiagonalLanes::Phase::Sweep;
+}
+
+}  // namespace
+
+void solve_tridiagonal_lanes(TridiagonalLanes& t, LaneMask lanes) {
+  using Phase = TridiagonalLanes::Phase;
+  lanes &= kAllLanes;
+  for (int l = 0; l < kLanes; ++l) {
+    t.phase[l] = (lanes >> l & 1) ? Phase::Scan : Phase::Done;
+    if (!(lanes >> l & 1)) continue;
+    t.start[l] = 0;
+    t.end[l] = t.m - 1;
+    t.iter[l] = 0;
+    t.swaps[l].clear();
+    for (int i = 0; i < t.m; ++i) t.last[i * kLanes + l] = i == t.m - 1 ? 1.0 : 0.0;
+  }
+  const auto& kern = kernels();
+  LaneMask alive = lanes, run = 0;
+  int tick = 0;
+  for (;;) {
+    // A lane whose sweep has ended starts the next one (or ends) before the next rotation.
+    for (LaneMask idle = alive & ~run; idle; idle &= idle - 1) {
+      const int l = std::countr_zero(idle);
+      t.phase[l] = Phase::Scan;
+      scan_lane(t, l);
+      if (t.phase[l] != Phase::Sweep)
+        alive &= ~(LaneMask{1} << l);
+      else if (t.k[l] < t.end[l] && t.z[l] != 0.0)
+        run |= LaneMask{1} << l;
+    }
+    if (!run) {
+      if (!alive) break;
+      continue;
+    }
+    const std::size_t need = static_cast<std::size_t>(tick + 1) * kLanes;
+    if (t.log_k.size() < need) {
+      const std::size_t size = std::max<std::size_t>(2 * t.log_k.size(), 4 * t.m * t.m * kLanes);
+      t.log_k.resize(std::max(size, need));
+      t.log_c.resize(std::max(size, need));
+      t.log_s.resize(std::max(size, need));
+    }
+    run = kern.rotate_lanes(t, run, tick);
+  }
+  t.ticks = tick;
+}
+
+void tridiagonal_vectors(const TridiagonalLanes& t, int l, double* q) {
+  const int m = t.m;
+  std::fill(q, q + static_cast<std::ptrdiff_t>(m) * m, 0.0);
+  for (int i = 0; i < m; ++i) q[i * m + i] = 1.0;
+  const auto& kern = kernels();
+  for (int tick = 0; tick < t.ticks; ++tick) {
+    const int k = t.log_k[tick * kLanes + l];
+    if (k >= 0)
+      kern.rotate(m, q + k * m, q + (k + 1) * m, t.log_c[tick * kLanes + l],
+                  t.log_s[tick * kLanes + l]);
+  }
+  for (const auto& [i, j] : t.swaps[l]) std::swap_ranges(q + i * m, q + (i + 1) * m, q + j * m);
+}
+
+}  // namespace batch_detail
+
 using batch_detail::Buffer;
 using batch_detail::kernels;
+using batch_detail::solve_tridiagonal_lanes;
+using batch_detail::tridiagonal_vectors;
+using batch_detail::TridiagonalLanes;
 
 namespace {
 
@@ -21,11 +152,13 @@ std::size_t idx(int i, int l) { return static_cast<std::size_t>(i) * kLanes + l;
 
 // Per-thread workspace of batch_lanczos, grown as needed: no allocation once warm.
 struct LanczosWork {
-  Buffer V, w, a, b, x, alpha, beta, h;
+  Buffer V, w, a, b, x, alpha, beta, h, qr_diag, qr_sub, qr_last;
+  batch_detail::LowerTriangle mass;
   Eigen::VectorXd random;
-  Eigen::VectorXd diag, sub;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tridiag;
-  std::vector<int> order;
+  batch_detail::TridiagonalLanes qr;
+  PerLane<Eigen::VectorXd> tdiag, last;
+  PerLane<Eigen::MatrixXd> S;
+  PerLane<std::vector<int>> order;
   PerLane<Eigen::MatrixXd> Y;
   PerLane<Eigen::VectorXd> theta;
 };
@@ -103,8 +236,12 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
   double* w = ws.w.data();
   double* a = ws.a.data();
   double* b = ws.b.data();
-  const int* outer = pattern.outerIndexPtr();
-  const int* inner = pattern.innerIndexPtr();
+  ws.mass.split(pattern);
+  ws.mass.gather(m_values);
+  auto mass = [&](const double* x, double* y) {
+    kern.symv(n, ws.mass.outer.data(), ws.mass.inner.data(), ws.mass.diag.data(),
+              ws.mass.values.data(), x, y, 1);
+  };
 
   // The start vector, in V_0: y0 = L_c^{-1} P M x0 plus 1e-3 |y0| of the random vector (warm),
   // or the random vector (cold), as EigenSolver::solve_lanczos.
@@ -122,7 +259,7 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
     }
   }
   if (warm) {
-    kern.symv(n, outer, inner, m_values, options.start, a);
+    mass(options.start, a);
     factor.half_solve(a, V);
   }
   for (int l = 0; l < kLanes; ++l) {
@@ -147,7 +284,7 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
   for (int j = 0; active && j < dim; ++j) {
     const double* Vj = V + j * nl;
     factor.half_solve_t(Vj, a);
-    kern.symv(n, outer, inner, m_values, a, b);
+    mass(a, b);
     factor.half_solve(b, w);
     for (int l = 0; l < kLanes; ++l) steps[l] += active >> l & 1;
     kern.dot(n, w, w, w_norm);
@@ -164,53 +301,77 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
       w_norm[l] = std::sqrt(w_norm[l]);
     }
     const int m = j + 1;
-    for (int l = 0; l < kLanes; ++l) {
-      if (!(active >> l & 1)) continue;
-      const int k = num[l];
-      if (m >= ncv[l] && ((m - ncv[l]) % 2 == 0 || m == max_dim[l])) {
-        ws.diag.resize(m);
-        ws.sub.resize(m - 1);
-        for (int i = 0; i < m; ++i) ws.diag[i] = ws.alpha[idx(i, l)];
-        for (int i = 0; i + 1 < m; ++i) ws.sub[i] = ws.beta[idx(i, l)];
-        ws.tridiag.computeFromTridiagonal(ws.diag, ws.sub, Eigen::ComputeEigenvectors);
-        if (ws.tridiag.info() != Eigen::Success) {
-          active &= ~(LaneMask{1} << l);
-          continue;
-        }
-        const Eigen::VectorXd& theta = ws.tridiag.eigenvalues();
-        const Eigen::MatrixXd& S = ws.tridiag.eigenvectors();
-        std::vector<int>& order = ws.order;
-        order.resize(m);
-        std::iota(order.begin(), order.end(), 0);
-        std::partial_sort(order.begin(), order.begin() + k, order.end(),
-                          [&](int x, int y) { return std::abs(theta[x]) > std::abs(theta[y]); });
-        bool converged = true;
-        for (int i = 0; i < k && converged; ++i) {
-          const double t = theta[order[i]];
-          converged = std::abs(S(m - 1, order[i])) * beta_j[l] <
-                      options.tolerance * std::max(eps23, std::abs(t));
-        }
-        if (converged) {
-          ws.Y[l].resize(m, k);
-          ws.theta[l].resize(k);
-          for (int i = 0; i < k; ++i) {
-            ws.Y[l].col(i) = S.col(order[i]);
-            ws.theta[l][i] = theta[order[i]];
-          }
-          found_at[l] = m;
-          pending |= LaneMask{1} << l;
-          active &= ~(LaneMask{1} << l);
-          continue;
-        }
-      }
-      if (m == max_dim[l] || !(beta_j[l] > breakdown * w_norm[l])) active &= ~(LaneMask{1} << l);
+    // The convergence test of the lanes due for one, their tridiagonal eigen solves at once.
+    LaneMask due = 0;
+    for (int l = 0; l < kLanes; ++l)
+      if ((active >> l & 1) && m >= ncv[l] && ((m - ncv[l]) % 2 == 0 || m == max_dim[l]))
+        due |= LaneMask{1} << l;
+    TridiagonalLanes& lanes = ws.qr;
+    if (due) {
+      const std::size_t rows = static_cast<std::size_t>(m) * kLanes;
+      grow(ws.qr_diag, rows);
+      grow(ws.qr_sub, rows);
+      grow(ws.qr_last, rows);
+      std::copy_n(ws.alpha.data(), rows, ws.qr_diag.data());
+      std::copy_n(ws.beta.data(), rows, ws.qr_sub.data());
+      lanes.m = m;
+      lanes.diag = ws.qr_diag.data();
+      lanes.sub = ws.qr_sub.data();
+      lanes.last = ws.qr_last.data();
+      solve_tridiagonal_lanes(lanes, due);
     }
+    LaneMask converged = 0;
+    for (int l = 0; l < kLanes; ++l) {
+      if (!(due >> l & 1)) continue;
+      if (lanes.phase[l] != TridiagonalLanes::Phase::Done) {
+        active &= ~(LaneMask{1} << l);
+        continue;
+      }
+      const int k = num[l];
+      Eigen::VectorXd& theta = ws.tdiag[l];
+      theta.resize(m);
+      ws.last[l].resize(m);
+      for (int i = 0; i < m; ++i) {
+        theta[i] = ws.qr_diag[idx(i, l)];
+        ws.last[l][i] = ws.qr_last[idx(i, l)];
+      }
+      std::vector<int>& order = ws.order[l];
+      order.resize(m);
+      std::iota(order.begin(), order.end(), 0);
+      std::partial_sort(order.begin(), order.begin() + k, order.end(),
+                        [&](int x, int y) { return std::abs(theta[x]) > std::abs(theta[y]); });
+      bool ok = true;
+      for (int i = 0; i < k && ok; ++i) {
+        const double t = theta[order[i]];
+        ok = std::abs(ws.last[l][order[i]]) * beta_j[l] <
+             options.tolerance * std::max(eps23, std::abs(t));
+      }
+      if (ok) converged |= LaneMask{1} << l;
+    }
+    // Once per lane: the eigenvectors, the logged rotations replayed (the QR steps' matrix).
+    for (int l = 0; l < kLanes; ++l) {
+      if (!(converged >> l & 1)) continue;
+      active &= ~(LaneMask{1} << l);
+      const int k = num[l];
+      ws.S[l].resize(m, m);
+      tridiagonal_vectors(lanes, l, ws.S[l].data());
+      ws.Y[l].resize(m, k);
+      ws.theta[l].resize(k);
+      for (int i = 0; i < k; ++i) {
+        ws.Y[l].col(i) = ws.S[l].col(ws.order[l][i]);
+        ws.theta[l][i] = ws.tdiag[l][ws.order[l][i]];
+      }
+      found_at[l] = m;
+      pending |= LaneMask{1} << l;
+    }
+    for (int l = 0; l < kLanes; ++l)
+      if ((active >> l & 1) && (m == max_dim[l] || !(beta_j[l] > breakdown * w_norm[l])))
+        active &= ~(LaneMask{1} << l);
     if (m == dim) break;
     // The next basis vector; a lane that has stopped gets zeros, so its later products are zero.
-    double* next = V + m * nl;
-    for (int i = 0; i < n; ++i)
-      for (int l = 0; l < kLanes; ++l)
-        next[idx(i, l)] = (active >> l & 1) ? w[idx(i, l)] / beta_j[l] : 0.0;
+    double on[kLanes];
+    for (int l = 0; l < kLanes; ++l) on[l] = active >> l & 1;
+    kern.divide_masked(n, w, beta_j, on, V + m * nl);
   }
 
   // Shapes x = P^T L_c^{-T} V Y / sqrt(theta), mode by mode for all converged lanes at once.
@@ -230,18 +391,12 @@ void batch_lanczos(const BatchLdlt& factor, const SparseMatrix& pattern, const d
       if ((pending >> l & 1) && i < num[l]) cols = std::max(cols, found_at[l]);
     for (int c = 0; c < cols; ++c) {
       // Lane l adds its own V_c Y(c, i) for c < its m only: its bits do not see the others'.
-      double y[kLanes];
-      bool on[kLanes];
+      double y[kLanes], on[kLanes];
       for (int l = 0; l < kLanes; ++l) {
         on[l] = (pending >> l & 1) && i < num[l] && c < found_at[l];
         y[l] = on[l] ? ws.Y[l](c, i) : 0.0;
       }
-      const double* Vc = V + c * nl;
-      for (int r = 0; r < n; ++r)
-        for (int l = 0; l < kLanes; ++l) {
-          const double v = x[idx(r, l)] + Vc[idx(r, l)] * y[l];
-          x[idx(r, l)] = on[l] ? v : x[idx(r, l)];
-        }
+      kern.accumulate_masked(n, V + c * nl, y, on, x);
     }
     factor.half_solve_t(x, b);
     for (int l = 0; l < kLanes; ++l) {
@@ -306,18 +461,24 @@ void batch_certify(const SparseMatrix& pattern, const double* k_values, const do
     c.expected = k;
     c.retries = 0;
     c.mode_residual = 0;
-    for (int j = 0; j < k; ++j) {
-      double kx = 0, r = 0;
-      for (int i = 0; i < n; ++i) {
-        const double kv = KX[j * nl + idx(i, l)], mv = MX[j * nl + idx(i, l)];
-        const double e = kv - lambda[j] * mv;
-        kx += kv * kv;
-        r += e * e;
-      }
-      c.mode_residual = std::max(c.mode_residual, std::sqrt(r) / std::sqrt(kx));
-    }
     c.found = -1;
     out[l] = c;
+  }
+  for (int j = 0; j < kmax; ++j) {
+    double lambda[kLanes], kx[kLanes] = {}, r[kLanes] = {};
+    for (int l = 0; l < kLanes; ++l)
+      lambda[l] = (lanes >> l & 1) && j < modes.eigenvalues[l].size() ? modes.eigenvalues[l][j] : 0;
+    const double* kv = KX.data() + j * nl;
+    const double* mv = MX.data() + j * nl;
+    for (int i = 0; i < n; ++i)
+      for (int l = 0; l < kLanes; ++l) {
+        const double e = kv[idx(i, l)] - lambda[l] * mv[idx(i, l)];
+        kx[l] += kv[idx(i, l)] * kv[idx(i, l)];
+        r[l] += e * e;
+      }
+    for (int l = 0; l < kLanes; ++l)
+      if ((lanes >> l & 1) && j < modes.eigenvalues[l].size())
+        out[l].mode_residual = std::max(out[l].mode_residual, std::sqrt(r[l]) / std::sqrt(kx[l]));
   }
   if (!sturm.analyze(pattern)) {
     for (int l = 0; l < kLanes; ++l)

@@ -23,13 +23,26 @@ struct Lanes {
   double v[kLanes];
 };
 
+// Moves of a value of every lane: by memcpy for AVX-512 (one zmm move); element by element (E)
+// for AVX2 and x86-64, where GCC expands a 64-byte memcpy as 16-byte moves through the stack that
+// the wider loads after it cannot forward from.
+template <bool E>
 [[gnu::always_inline]] inline Lanes load(const double* p) {
   Lanes r;
-  std::memcpy(&r, p, sizeof r);
+  if constexpr (E) {
+    for (int l = 0; l < kLanes; ++l) r.v[l] = p[l];
+  } else {
+    std::memcpy(&r, p, sizeof r);
+  }
   return r;
 }
+template <bool E>
 [[gnu::always_inline]] inline void store(double* p, const Lanes& r) {
-  std::memcpy(p, &r, sizeof r);
+  if constexpr (E) {
+    for (int l = 0; l < kLanes; ++l) p[l] = r.v[l];
+  } else {
+    std::memcpy(p, &r, sizeof r);
+  }
 }
 [[gnu::always_inline]] inline const double* at(const double* p, int i) {
   return p + static_cast<std::ptrdiff_t>(i) * kLanes;
@@ -38,12 +51,13 @@ struct Lanes {
   return p + static_cast<std::ptrdiff_t>(i) * kLanes;
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void factorize_body(const Schedule& s, const double* kv,
                                                   const double* mv, const double* sigma, double* lx,
                                                   double* d, double* adiag, double* sqrt_d,
                                                   double* y) {
   Lanes sg{};
-  if (sigma) sg = load(sigma);
+  if (sigma) sg = load<E>(sigma);
   const int* a_beg = s.a_beg.data();
   const int* a_row = s.a_row.data();
   const int* a_src = s.a_src.data();
@@ -54,200 +68,511 @@ struct Lanes {
   const int* r_pos = s.r_pos.data();
   for (int k = 0; k < s.n; ++k) {
     for (int t = a_beg[k]; t < a_beg[k + 1]; ++t) {
-      Lanes a = load(at(kv, a_src[t]));
+      Lanes a = load<E>(at(kv, a_src[t]));
       if (mv) {
-        const Lanes m = load(at(mv, a_src[t]));
+        const Lanes m = load<E>(at(mv, a_src[t]));
         for (int l = 0; l < kLanes; ++l) a.v[l] = a.v[l] - sg.v[l] * m.v[l];
       }
-      store(at(y, a_row[t]), a);
+      store<E>(at(y, a_row[t]), a);
     }
-    Lanes dk = load(at(y, k));
-    store(at(adiag, k), dk);  // 0 where C_kk is not stored: y is zero outside the pattern
-    store(at(y, k), Lanes{});
+    Lanes dk = load<E>(at(y, k));
+    store<E>(at(adiag, k), dk);  // 0 where C_kk is not stored: y is zero outside the pattern
+    store<E>(at(y, k), Lanes{});
     for (int e = r_beg[k]; e < r_beg[k + 1]; ++e) {
       const int i = r_col[e];
       const int pos = r_pos[e];
-      const Lanes yi = load(at(y, i));
-      store(at(y, i), Lanes{});
+      const Lanes yi = load<E>(at(y, i));
+      store<E>(at(y, i), Lanes{});
       for (int p = l_beg[i]; p < pos; ++p) {
         double* yr = at(y, l_row[p]);
-        Lanes v = load(yr);
-        const Lanes lp = load(at(lx, p));
+        Lanes v = load<E>(yr);
+        const Lanes lp = load<E>(at(lx, p));
         for (int l = 0; l < kLanes; ++l) v.v[l] -= lp.v[l] * yi.v[l];
-        store(yr, v);
+        store<E>(yr, v);
       }
-      const Lanes di = load(at(d, i));
+      const Lanes di = load<E>(at(d, i));
       Lanes lki;
       for (int l = 0; l < kLanes; ++l) {
         lki.v[l] = yi.v[l] / di.v[l];
         dk.v[l] -= lki.v[l] * yi.v[l];
       }
-      store(at(lx, pos), lki);
+      store<E>(at(lx, pos), lki);
     }
-    store(at(d, k), dk);
+    store<E>(at(d, k), dk);
     Lanes sq;
     for (int l = 0; l < kLanes; ++l) sq.v[l] = std::sqrt(dk.v[l]);
-    store(at(sqrt_d, k), sq);
+    store<E>(at(sqrt_d, k), sq);
   }
 }
 
+// By rows of L (y_k -= L(k, i) y_i accumulated in registers), not by columns: no chain of
+// stores and reloads of one y_r.
+template <bool E>
 [[gnu::always_inline]] inline void forward_body(const Schedule& s, const double* lx, double* y) {
-  const int* l_beg = s.l_beg.data();
-  const int* l_row = s.l_row.data();
-  for (int j = 0; j < s.n; ++j) {
-    const Lanes yj = load(at(y, j));
-    for (int p = l_beg[j]; p < l_beg[j + 1]; ++p) {
-      double* yr = at(y, l_row[p]);
-      Lanes v = load(yr);
-      const Lanes lp = load(at(lx, p));
-      for (int l = 0; l < kLanes; ++l) v.v[l] -= lp.v[l] * yj.v[l];
-      store(yr, v);
+  const int* r_beg = s.r_beg.data();
+  const int* r_col = s.r_col.data();
+  const int* r_pos = s.r_pos.data();
+  for (int k = 0; k < s.n; ++k) {
+    Lanes a{}, b{};
+    int e = r_beg[k];
+    for (; e + 1 < r_beg[k + 1]; e += 2) {
+      const Lanes v0 = load<E>(at(y, r_col[e])), v1 = load<E>(at(y, r_col[e + 1]));
+      const Lanes l0 = load<E>(at(lx, r_pos[e])), l1 = load<E>(at(lx, r_pos[e + 1]));
+      for (int l = 0; l < kLanes; ++l) {
+        a.v[l] += l0.v[l] * v0.v[l];
+        b.v[l] += l1.v[l] * v1.v[l];
+      }
     }
+    if (e < r_beg[k + 1]) {
+      const Lanes v0 = load<E>(at(y, r_col[e])), l0 = load<E>(at(lx, r_pos[e]));
+      for (int l = 0; l < kLanes; ++l) a.v[l] += l0.v[l] * v0.v[l];
+    }
+    Lanes yk = load<E>(at(y, k));
+    for (int l = 0; l < kLanes; ++l) yk.v[l] -= a.v[l] + b.v[l];
+    store<E>(at(y, k), yk);
   }
 }
 
+// Sums of several terms go to two accumulators, even and odd terms: half the chain of
+// dependent additions (the order is fixed, the same on every ISA and in every lane).
+template <bool E>
 [[gnu::always_inline]] inline void backward_body(const Schedule& s, const double* lx, double* y) {
   const int* l_beg = s.l_beg.data();
   const int* l_row = s.l_row.data();
   for (int j = s.n - 1; j >= 0; --j) {
-    Lanes yj = load(at(y, j));
-    for (int p = l_beg[j]; p < l_beg[j + 1]; ++p) {
-      const Lanes v = load(at(y, l_row[p]));
-      const Lanes lp = load(at(lx, p));
-      for (int l = 0; l < kLanes; ++l) yj.v[l] -= lp.v[l] * v.v[l];
+    Lanes a{}, b{};
+    int p = l_beg[j];
+    for (; p + 1 < l_beg[j + 1]; p += 2) {
+      const Lanes v0 = load<E>(at(y, l_row[p])), v1 = load<E>(at(y, l_row[p + 1]));
+      const Lanes l0 = load<E>(at(lx, p)), l1 = load<E>(at(lx, p + 1));
+      for (int l = 0; l < kLanes; ++l) {
+        a.v[l] += l0.v[l] * v0.v[l];
+        b.v[l] += l1.v[l] * v1.v[l];
+      }
     }
-    store(at(y, j), yj);
+    if (p < l_beg[j + 1]) {
+      const Lanes v0 = load<E>(at(y, l_row[p])), l0 = load<E>(at(lx, p));
+      for (int l = 0; l < kLanes; ++l) a.v[l] += l0.v[l] * v0.v[l];
+    }
+    Lanes yj = load<E>(at(y, j));
+    for (int l = 0; l < kLanes; ++l) yj.v[l] -= a.v[l] + b.v[l];
+    store<E>(at(y, j), yj);
   }
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void divide_body(int n, const double* d, double* y) {
   for (int i = 0; i < n; ++i) {
-    Lanes v = load(at(y, i));
-    const Lanes di = load(at(d, i));
+    Lanes v = load<E>(at(y, i));
+    const Lanes di = load<E>(at(d, i));
     for (int l = 0; l < kLanes; ++l) v.v[l] /= di.v[l];
-    store(at(y, i), v);
+    store<E>(at(y, i), v);
   }
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void gather_body(int n, const int* perm, const double* b, double* y) {
-  for (int k = 0; k < n; ++k) store(at(y, k), load(at(b, perm[k])));
+  for (int k = 0; k < n; ++k) store<E>(at(y, k), load<E>(at(b, perm[k])));
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void scatter_body(int n, const int* perm, const double* y,
                                                 double* x) {
-  for (int k = 0; k < n; ++k) store(at(x, perm[k]), load(at(y, k)));
+  for (int k = 0; k < n; ++k) store<E>(at(x, perm[k]), load<E>(at(y, k)));
 }
 
-[[gnu::always_inline]] inline void symv_body(int n, const int* outer, const int* inner,
-                                             const double* values, const double* x, double* y) {
-  for (int i = 0; i < n; ++i) store(at(y, i), Lanes{});
+// y_j = A_jj x_j + sum over the neighbours i of j of A_ij x_i, in registers (LowerTriangle's
+// rows of both triangles, values from the lower one); NC vectors at once share the loads of A.
+template <bool E, int NC>
+[[gnu::always_inline]] inline void symv_block(int n, const int* outer, const int* inner,
+                                              const double* diag, const double* values,
+                                              const double* x, double* y, std::ptrdiff_t stride) {
   for (int j = 0; j < n; ++j) {
-    const Lanes xj = load(at(x, j));
-    Lanes yj = load(at(y, j));
-    for (int p = outer[j]; p < outer[j + 1]; ++p) {
-      const int i = inner[p];
-      if (i < j) continue;
-      const Lanes a = load(at(values, p));
-      if (i == j) {
-        for (int l = 0; l < kLanes; ++l) yj.v[l] += a.v[l] * xj.v[l];
-        continue;
-      }
-      const Lanes xi = load(at(x, i));
-      Lanes yi = load(at(y, i));
-      for (int l = 0; l < kLanes; ++l) {
-        yi.v[l] += a.v[l] * xj.v[l];
-        yj.v[l] += a.v[l] * xi.v[l];
-      }
-      store(at(y, i), yi);
+    const Lanes a = load<E>(at(diag, j));
+    Lanes yj[NC];
+    for (int c = 0; c < NC; ++c) {
+      const Lanes xj = load<E>(at(x + c * stride, j));
+      for (int l = 0; l < kLanes; ++l) yj[c].v[l] = a.v[l] * xj.v[l];
     }
-    store(at(y, j), yj);
+    Lanes odd[NC] = {};
+    int p = outer[j];
+    for (; p + 1 < outer[j + 1]; p += 2) {
+      const Lanes a0 = load<E>(at(values, p)), a1 = load<E>(at(values, p + 1));
+      const int i0 = inner[p], i1 = inner[p + 1];
+      for (int c = 0; c < NC; ++c) {
+        const Lanes x0 = load<E>(at(x + c * stride, i0)), x1 = load<E>(at(x + c * stride, i1));
+        for (int l = 0; l < kLanes; ++l) {
+          yj[c].v[l] += a0.v[l] * x0.v[l];
+          odd[c].v[l] += a1.v[l] * x1.v[l];
+        }
+      }
+    }
+    if (p < outer[j + 1]) {
+      const Lanes a0 = load<E>(at(values, p));
+      for (int c = 0; c < NC; ++c) {
+        const Lanes x0 = load<E>(at(x + c * stride, inner[p]));
+        for (int l = 0; l < kLanes; ++l) yj[c].v[l] += a0.v[l] * x0.v[l];
+      }
+    }
+    for (int c = 0; c < NC; ++c) {
+      for (int l = 0; l < kLanes; ++l) yj[c].v[l] += odd[c].v[l];
+      store<E>(at(y + c * stride, j), yj[c]);
+    }
   }
 }
 
+template <bool E>
+[[gnu::always_inline]] inline void symv_body(int n, const int* outer, const int* inner,
+                                             const double* diag, const double* values,
+                                             const double* x, double* y, int cols) {
+  const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
+  int c = 0;
+  for (; c + 4 <= cols; c += 4)
+    symv_block<E, 4>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+  for (; c + 2 <= cols; c += 2)
+    symv_block<E, 2>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+  for (; c < cols; ++c)
+    symv_block<E, 1>(n, outer, inner, diag, values, x + c * stride, y + c * stride, stride);
+}
+
+template <bool E>
 [[gnu::always_inline]] inline void dot_body(int n, const double* a, const double* b, double* out) {
-  Lanes s{};
-  for (int i = 0; i < n; ++i) {
-    const Lanes x = load(at(a, i)), z = load(at(b, i));
-    for (int l = 0; l < kLanes; ++l) s.v[l] += x.v[l] * z.v[l];
+  Lanes s0{}, s1{};
+  int i = 0;
+  for (; i + 1 < n; i += 2) {
+    const Lanes x0 = load<E>(at(a, i)), z0 = load<E>(at(b, i));
+    const Lanes x1 = load<E>(at(a, i + 1)), z1 = load<E>(at(b, i + 1));
+    for (int l = 0; l < kLanes; ++l) {
+      s0.v[l] += x0.v[l] * z0.v[l];
+      s1.v[l] += x1.v[l] * z1.v[l];
+    }
   }
-  store(out, s);
+  if (i < n) {
+    const Lanes x0 = load<E>(at(a, i)), z0 = load<E>(at(b, i));
+    for (int l = 0; l < kLanes; ++l) s0.v[l] += x0.v[l] * z0.v[l];
+  }
+  for (int l = 0; l < kLanes; ++l) s0.v[l] += s1.v[l];
+  store<E>(out, s0);
 }
 
+template <bool E>
 [[gnu::always_inline]] inline void axpy_body(int n, const double* alpha, const double* x,
                                              double* y) {
-  const Lanes al = load(alpha);
+  const Lanes al = load<E>(alpha);
   for (int i = 0; i < n; ++i) {
-    const Lanes xi = load(at(x, i));
-    Lanes yi = load(at(y, i));
+    const Lanes xi = load<E>(at(x, i));
+    Lanes yi = load<E>(at(y, i));
     for (int l = 0; l < kLanes; ++l) yi.v[l] -= al.v[l] * xi.v[l];
-    store(at(y, i), yi);
+    store<E>(at(y, i), yi);
   }
 }
 
+// h_c = V_c . w four columns at a time (four independent sums sharing the loads of w), then
+// w -= V_c h_c column after column, four at a time. Named accumulators, not arrays: GCC keeps
+// these in registers.
+template <bool E>
 [[gnu::always_inline]] inline void orthogonalize_body(int n, int cols, const double* V, double* w,
                                                       double* h) {
   const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
-  for (int c = 0; c < cols; ++c) dot_body(n, V + c * stride, w, at(h, c));
-  for (int i = 0; i < n; ++i) {
-    Lanes acc{};
-    for (int c = 0; c < cols; ++c) {
-      const Lanes v = load(at(V + c * stride, i));
-      const Lanes hc = load(at(h, c));
-      for (int l = 0; l < kLanes; ++l) acc.v[l] += v.v[l] * hc.v[l];
+  int c = 0;
+  for (; c + 4 <= cols; c += 4) {
+    const double* v0 = V + c * stride;
+    const double* v1 = v0 + stride;
+    const double* v2 = v1 + stride;
+    const double* v3 = v2 + stride;
+    Lanes s0{}, s1{}, s2{}, s3{};
+    for (int i = 0; i < n; ++i) {
+      const Lanes wi = load<E>(at(w, i));
+      const Lanes a0 = load<E>(at(v0, i)), a1 = load<E>(at(v1, i)), a2 = load<E>(at(v2, i)),
+                  a3 = load<E>(at(v3, i));
+      for (int l = 0; l < kLanes; ++l) {
+        s0.v[l] += a0.v[l] * wi.v[l];
+        s1.v[l] += a1.v[l] * wi.v[l];
+        s2.v[l] += a2.v[l] * wi.v[l];
+        s3.v[l] += a3.v[l] * wi.v[l];
+      }
     }
-    Lanes wi = load(at(w, i));
-    for (int l = 0; l < kLanes; ++l) wi.v[l] -= acc.v[l];
-    store(at(w, i), wi);
+    store<E>(at(h, c), s0);
+    store<E>(at(h, c + 1), s1);
+    store<E>(at(h, c + 2), s2);
+    store<E>(at(h, c + 3), s3);
+  }
+  for (; c < cols; ++c) dot_body<E>(n, V + c * stride, w, at(h, c));
+  c = 0;
+  for (; c + 4 <= cols; c += 4) {
+    const double* v0 = V + c * stride;
+    const double* v1 = v0 + stride;
+    const double* v2 = v1 + stride;
+    const double* v3 = v2 + stride;
+    const Lanes h0 = load<E>(at(h, c)), h1 = load<E>(at(h, c + 1)), h2 = load<E>(at(h, c + 2)),
+                h3 = load<E>(at(h, c + 3));
+    for (int i = 0; i < n; ++i) {
+      Lanes wi = load<E>(at(w, i));
+      const Lanes a0 = load<E>(at(v0, i)), a1 = load<E>(at(v1, i)), a2 = load<E>(at(v2, i)),
+                  a3 = load<E>(at(v3, i));
+      for (int l = 0; l < kLanes; ++l) {
+        wi.v[l] -= a0.v[l] * h0.v[l];
+        wi.v[l] -= a1.v[l] * h1.v[l];
+        wi.v[l] -= a2.v[l] * h2.v[l];
+        wi.v[l] -= a3.v[l] * h3.v[l];
+      }
+      store<E>(at(w, i), wi);
+    }
+  }
+  for (; c < cols; ++c) axpy_body<E>(n, at(h, c), V + c * stride, w);
+}
+
+// Lane selections as bit masks: a compare-and-select per lane would become branches.
+struct Bits {
+  std::uint64_t v[kLanes];
+};
+
+[[gnu::always_inline]] inline Bits mask_of(const double* on) {
+  Bits m;
+  for (int l = 0; l < kLanes; ++l) m.v[l] = on[l] != 0.0 ? ~std::uint64_t{0} : 0;
+  return m;
+}
+
+[[gnu::always_inline]] inline Bits bits(const Lanes& x) {
+  Bits b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+[[gnu::always_inline]] inline Lanes lanes(const Bits& b) {
+  Lanes x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+template <bool E>
+[[gnu::always_inline]] inline void divide_masked_body(int n, const double* w, const double* beta,
+                                                      const double* on, double* out) {
+  const Bits m = mask_of(on);
+  const Lanes b = load<E>(beta);
+  Lanes safe;
+  for (int l = 0; l < kLanes; ++l) safe.v[l] = on[l] != 0.0 ? b.v[l] : 1.0;
+  for (int i = 0; i < n; ++i) {
+    const Lanes wi = load<E>(at(w, i));
+    Lanes q;
+    for (int l = 0; l < kLanes; ++l) q.v[l] = wi.v[l] / safe.v[l];
+    Bits r = bits(q);
+    for (int l = 0; l < kLanes; ++l) r.v[l] &= m.v[l];
+    store<E>(at(out, i), lanes(r));
+  }
+}
+
+template <bool E>
+[[gnu::always_inline]] inline void accumulate_masked_body(int n, const double* v, const double* y,
+                                                          const double* on, double* x) {
+  const Bits m = mask_of(on);
+  const Lanes c = load<E>(y);
+  for (int i = 0; i < n; ++i) {
+    const Lanes vi = load<E>(at(v, i));
+    const Lanes xi = load<E>(at(x, i));
+    Lanes sum;
+    for (int l = 0; l < kLanes; ++l) sum.v[l] = xi.v[l] + vi.v[l] * c.v[l];
+    const Bits sb = bits(sum), xb = bits(xi);
+    Bits r;
+    for (int l = 0; l < kLanes; ++l) r.v[l] = (sb.v[l] & m.v[l]) | (xb.v[l] & ~m.v[l]);
+    store<E>(at(x, i), lanes(r));
+  }
+}
+
+template <bool E>
+[[gnu::always_inline]] inline void rotate_body(int n, double* a, double* b, double c, double s) {
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    const Lanes x = load<E>(a + i), y = load<E>(b + i);
+    Lanes u, v;
+    for (int l = 0; l < kLanes; ++l) {
+      u.v[l] = c * x.v[l] + (-s) * y.v[l];
+      v.v[l] = -(-s) * x.v[l] + c * y.v[l];
+    }
+    store<E>(a + i, u);
+    store<E>(b + i, v);
+  }
+  for (; i < n; ++i) {
+    const double x = a[i], y = b[i];
+    a[i] = c * x + (-s) * y;
+    b[i] = -(-s) * x + c * y;
+  }
+}
+
+// One implicit QR step's rotation in every lane: Eigen's makeGivens(x, z) with z != 0 (its
+// p == 0 case gives the bits of its |p| <= |q| case), tridiagonal_qr_step's bulge chase, and
+// applyOnTheRight on the last row.
+template <bool E>
+[[gnu::always_inline]] inline LaneMask rotate_lanes_body(TridiagonalLanes& t, LaneMask on,
+                                                         int& tick) {
+  int kk[kLanes], hi[kLanes];
+  Lanes x, z, dk, dk1, ek, ekm1, ekp1, rk, rk1;
+  for (int l = 0; l < kLanes; ++l) {
+    const bool active = on >> l & 1;
+    kk[l] = active ? t.k[l] : 0;
+    const int lo = active && kk[l] > t.start[l] ? kk[l] - 1 : kk[l];
+    hi[l] = active && kk[l] < t.end[l] - 1 ? kk[l] + 1 : kk[l];
+    x.v[l] = active ? t.x[l] : 1.0;
+    z.v[l] = active ? t.z[l] : 1.0;
+    dk.v[l] = t.diag[kk[l] * kLanes + l];
+    ek.v[l] = t.sub[kk[l] * kLanes + l];
+    ekm1.v[l] = t.sub[lo * kLanes + l];
+    rk.v[l] = t.last[kk[l] * kLanes + l];
+  }
+  const int ticks = static_cast<int>(t.log_k.size() / kLanes);
+  for (;;) {
+    for (int l = 0; l < kLanes; ++l) {
+      dk1.v[l] = t.diag[(kk[l] + 1) * kLanes + l];
+      ekp1.v[l] = t.sub[hi[l] * kLanes + l];
+      rk1.v[l] = t.last[(kk[l] + 1) * kLanes + l];
+    }
+    Lanes c, s, nd, nd1, ne, nem1, nz, nep1, nr, nr1;
+    for (int l = 0; l < kLanes; ++l) {
+      const double p = x.v[l], q = z.v[l];
+      const bool big = std::abs(p) > std::abs(q);
+      const double tq = (big ? q : p) / (big ? p : q);
+      double u = std::sqrt(1.0 + tq * tq);
+      u = (big ? p : q) < 0.0 ? -u : u;
+      const double r = 1.0 / u;
+      c.v[l] = big ? r : tq * r;
+      s.v[l] = big ? -(tq * r) : -r;
+    }
+    for (int l = 0; l < kLanes; ++l) {
+      const double cl = c.v[l], sl = s.v[l];
+      const double sdk = sl * dk.v[l] + cl * ek.v[l];
+      const double dkp1 = sl * ek.v[l] + cl * dk1.v[l];
+      nd.v[l] = cl * (cl * dk.v[l] - sl * ek.v[l]) - sl * (cl * ek.v[l] - sl * dk1.v[l]);
+      nd1.v[l] = sl * sdk + cl * dkp1;
+      ne.v[l] = cl * sdk - sl * dkp1;
+      nem1.v[l] = cl * ekm1.v[l] - sl * z.v[l];
+      nz.v[l] = -sl * ekp1.v[l];
+      nep1.v[l] = cl * ekp1.v[l];
+      nr.v[l] = cl * rk.v[l] + (-sl) * rk1.v[l];
+      nr1.v[l] = -(-sl) * rk.v[l] + cl * rk1.v[l];
+    }
+    int* log_k = t.log_k.data() + tick * kLanes;
+    double* log_c = t.log_c.data() + tick * kLanes;
+    double* log_s = t.log_s.data() + tick * kLanes;
+    ++tick;
+    LaneMask next = 0;
+    for (int l = 0; l < kLanes; ++l) {
+      log_k[l] = -1;
+      if (!(on >> l & 1)) continue;
+      const int k = kk[l];
+      log_k[l] = k;
+      log_c[l] = c.v[l];
+      log_s[l] = s.v[l];
+      t.diag[k * kLanes + l] = nd.v[l];
+      t.diag[(k + 1) * kLanes + l] = nd1.v[l];
+      t.sub[k * kLanes + l] = ne.v[l];
+      if (k > t.start[l]) t.sub[(k - 1) * kLanes + l] = nem1.v[l];
+      t.x[l] = ne.v[l];
+      if (k < t.end[l] - 1) {
+        t.z[l] = nz.v[l];
+        t.sub[(k + 1) * kLanes + l] = nep1.v[l];
+      }
+      t.last[k * kLanes + l] = nr.v[l];
+      t.last[(k + 1) * kLanes + l] = nr1.v[l];
+      t.k[l] = k + 1;
+      if (k + 1 < t.end[l] && t.z[l] != 0.0) next |= LaneMask{1} << l;
+    }
+    // Every sweep goes on: the next rotation's inputs are this one's outputs, kept in registers
+    // rather than reloaded from the stores just made.
+    if (next != on || tick >= ticks) return next;
+    for (int l = 0; l < kLanes; ++l) {
+      const bool active = on >> l & 1;
+      kk[l] = active ? kk[l] + 1 : 0;
+      hi[l] = active && kk[l] < t.end[l] - 1 ? kk[l] + 1 : kk[l];
+    }
+    dk = nd1;
+    ek = nep1;
+    ekm1 = ne;
+    x = ne;
+    z = nz;
+    rk = nr1;
   }
 }
 
 // The same bodies compiled three times; a table per instruction set.
-#define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX)                                                     \
-  ATTR void factorize_##SUFFIX(const Schedule& s, const double* k, const double* m,              \
-                               const double* sigma, double* lx, double* d, double* adiag,        \
-                               double* sqrt_d, double* y) {                                      \
-    factorize_body(s, k, m, sigma, lx, d, adiag, sqrt_d, y);                                     \
-  }                                                                                              \
-  ATTR void forward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                   \
-    forward_body(s, lx, y);                                                                      \
-  }                                                                                              \
-  ATTR void backward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                  \
-    backward_body(s, lx, y);                                                                     \
-  }                                                                                              \
-  ATTR void divide_##SUFFIX(int n, const double* d, double* y) { divide_body(n, d, y); }         \
-  ATTR void gather_##SUFFIX(int n, const int* perm, const double* b, double* y) {                \
-    gather_body(n, perm, b, y);                                                                  \
-  }                                                                                              \
-  ATTR void scatter_##SUFFIX(int n, const int* perm, const double* y, double* x) {               \
-    scatter_body(n, perm, y, x);                                                                 \
-  }                                                                                              \
-  ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* values,       \
-                          const double* x, double* y) {                                          \
-    symv_body(n, outer, inner, values, x, y);                                                    \
-  }                                                                                              \
-  ATTR void dot_##SUFFIX(int n, const double* a, const double* b, double* out) {                 \
-    dot_body(n, a, b, out);                                                                      \
-  }                                                                                              \
-  ATTR void axpy_##SUFFIX(int n, const double* alpha, const double* x, double* y) {              \
-    axpy_body(n, alpha, x, y);                                                                   \
-  }                                                                                              \
-  ATTR void orthogonalize_##SUFFIX(int n, int cols, const double* V, double* w, double* h) {     \
-    orthogonalize_body(n, cols, V, w, h);                                                        \
-  }                                                                                              \
-  constexpr Kernels kernels_##SUFFIX{#SUFFIX,           factorize_##SUFFIX,    forward_##SUFFIX, \
-                                     backward_##SUFFIX, divide_##SUFFIX,       gather_##SUFFIX,  \
-                                     scatter_##SUFFIX,  symv_##SUFFIX,         dot_##SUFFIX,     \
-                                     axpy_##SUFFIX,     orthogonalize_##SUFFIX};
+#define STIFFMAP_BATCH_KERNELS(ATTR, SUFFIX, E)                                                   \
+  ATTR void factorize_##SUFFIX(const Schedule& s, const double* k, const double* m,               \
+                               const double* sigma, double* lx, double* d, double* adiag,         \
+                               double* sqrt_d, double* y) {                                       \
+    factorize_body<E>(s, k, m, sigma, lx, d, adiag, sqrt_d, y);                                   \
+  }                                                                                               \
+  ATTR void forward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                    \
+    forward_body<E>(s, lx, y);                                                                    \
+  }                                                                                               \
+  ATTR void backward_##SUFFIX(const Schedule& s, const double* lx, double* y) {                   \
+    backward_body<E>(s, lx, y);                                                                   \
+  }                                                                                               \
+  ATTR void divide_##SUFFIX(int n, const double* d, double* y) { divide_body<E>(n, d, y); }       \
+  ATTR void gather_##SUFFIX(int n, const int* perm, const double* b, double* y) {                 \
+    gather_body<E>(n, perm, b, y);                                                                \
+  }                                                                                               \
+  ATTR void scatter_##SUFFIX(int n, const int* perm, const double* y, double* x) {                \
+    scatter_body<E>(n, perm, y, x);                                                               \
+  }                                                                                               \
+  ATTR void symv_##SUFFIX(int n, const int* outer, const int* inner, const double* diag,          \
+                          const double* values, const double* x, double* y, int cols) {           \
+    symv_body<E>(n, outer, inner, diag, values, x, y, cols);                                      \
+  }                                                                                               \
+  ATTR void rotate_##SUFFIX(int n, double* a, double* b, double c, double s) {                    \
+    rotate_body<E>(n, a, b, c, s);                                                                \
+  }                                                                                               \
+  ATTR LaneMask rotate_lanes_##SUFFIX(TridiagonalLanes& t, LaneMask on, int& tick) {              \
+    return rotate_lanes_body<E>(t, on, tick);                                                     \
+  }                                                                                               \
+  ATTR void divide_masked_##SUFFIX(int n, const double* w, const double* beta, const double* on,  \
+                                   double* out) {                                                 \
+    divide_masked_body<E>(n, w, beta, on, out);                                                   \
+  }                                                                                               \
+  ATTR void accumulate_masked_##SUFFIX(int n, const double* v, const double* y, const double* on, \
+                                       double* x) {                                               \
+    accumulate_masked_body<E>(n, v, y, on, x);                                                    \
+  }                                                                                               \
+  ATTR void dot_##SUFFIX(int n, const double* a, const double* b, double* out) {                  \
+    dot_body<E>(n, a, b, out);                                                                    \
+  }                                                                                               \
+  ATTR void axpy_##SUFFIX(int n, const double* alpha, const double* x, double* y) {               \
+    axpy_body<E>(n, alpha, x, y);                                                                 \
+  }                                                                                               \
+  ATTR void orthogonalize_##SUFFIX(int n, int cols, const double* V, double* w, double* h) {      \
+    orthogonalize_body<E>(n, cols, V, w, h);                                                      \
+  }                                                                                               \
+  constexpr Kernels kernels_##SUFFIX{#SUFFIX,                                                     \
+                                     factorize_##SUFFIX,                                          \
+                                     forward_##SUFFIX,                                            \
+                                     backward_##SUFFIX,                                           \
+                                     divide_##SUFFIX,                                             \
+                                     gather_##SUFFIX,                                             \
+                                     scatter_##SUFFIX,                                            \
+                                     symv_##SUFFIX,                                               \
+                                     dot_##SUFFIX,                                                \
+                                     axpy_##SUFFIX,                                               \
+                                     orthogonalize_##SUFFIX,                                      \
+                                     divide_masked_##SUFFIX,                                      \
+                                     accumulate_masked_##SUFFIX,                                  \
+                                     rotate_##SUFFIX,                                             \
+                                     rotate_lanes_##SUFFIX};
 
 #if defined(__clang__)
 #define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq"), min_vector_width(512)))
+#define STIFFMAP_AVX2 __attribute__((target("avx2")))
+#define STIFFMAP_GENERIC
 #else
 #define STIFFMAP_AVX512 __attribute__((target("avx512f,avx512dq,prefer-vector-width=512")))
+// With element moves GCC would also vectorise the loops over the entries, interleaving 8 entries
+// of 8 lanes with permutes: only across the lanes (SLP) there.
+#define STIFFMAP_AVX2 __attribute__((target("avx2"), optimize("no-tree-loop-vectorize")))
+#define STIFFMAP_GENERIC __attribute__((optimize("no-tree-loop-vectorize")))
 #endif
-STIFFMAP_BATCH_KERNELS(STIFFMAP_AVX512, avx512)
+STIFFMAP_BATCH_KERNELS(STIFFMAP_AVX512, avx512, false)
+STIFFMAP_BATCH_KERNELS(STIFFMAP_AVX2, avx2, true)
+STIFFMAP_BATCH_KERNELS(STIFFMAP_GENERIC, generic, true)
+#undef STIFFMAP_GENERIC
+#undef STIFFMAP_AVX2
 #undef STIFFMAP_AVX512
-STIFFMAP_BATCH_KERNELS(__attribute__((target("avx2"))), avx2)
-STIFFMAP_BATCH_KERNELS(, generic)
 #undef STIFFMAP_BATCH_KERNELS
 
 bool supported(std::string_view isa) {
@@ -561,14 +886,61 @@ void BatchLdlt::half_solve_t(const double* y, double* x) const {
 const int* BatchLdlt::permutation() const { return analyzed() ? impl_->s->perm.data() : nullptr; }
 const PerLane<double>& BatchLdlt::shifts() const { return impl_->sigma; }
 
+void batch_detail::LowerTriangle::split(const SparseMatrix& pattern) {
+  const int rows = static_cast<int>(pattern.rows());
+  const int* po = pattern.outerIndexPtr();
+  const int* pi = pattern.innerIndexPtr();
+  const auto nnz = static_cast<std::size_t>(pattern.nonZeros());
+  if (rows == n && pattern.isCompressed() && pattern_inner.size() == nnz &&
+      std::equal(pattern_outer.begin(), pattern_outer.end(), po) &&
+      std::equal(pattern_inner.begin(), pattern_inner.end(), pi))
+    return;
+  n = rows;
+  pattern_outer.assign(po, po + n + 1);
+  pattern_inner.assign(pi, pi + nnz);
+  diag_src.assign(n, -1);
+  // Row j of A from its lower triangle: A_ij (i > j) in column j, A_ji (i < j) in column i.
+  std::vector<std::vector<std::pair<int, int>>> row(n);
+  for (int j = 0; j < n; ++j)
+    for (int p = po[j]; p < po[j + 1]; ++p) {
+      const int i = pi[p];
+      if (i == j) diag_src[j] = p;
+      if (i <= j) continue;
+      row[j].emplace_back(i, p);
+      row[i].emplace_back(j, p);
+    }
+  outer.assign(n + 1, 0);
+  inner.clear();
+  src.clear();
+  for (int j = 0; j < n; ++j) {
+    std::sort(row[j].begin(), row[j].end());
+    for (const auto& [i, p] : row[j]) {
+      inner.push_back(i);
+      src.push_back(p);
+    }
+    outer[j + 1] = static_cast<int>(inner.size());
+  }
+  diag.assign(static_cast<std::size_t>(n) * kLanes, 0.0);
+  values.assign(src.size() * kLanes, 0.0);
+}
+
+void batch_detail::LowerTriangle::gather(const double* pattern_values) {
+  auto copy = [&](int from, double* to) {
+    const double* f = pattern_values + static_cast<std::size_t>(from) * kLanes;
+    for (int l = 0; l < kLanes; ++l) to[l] = f[l];
+  };
+  for (int j = 0; j < n; ++j)
+    if (diag_src[j] >= 0) copy(diag_src[j], diag.data() + static_cast<std::size_t>(j) * kLanes);
+  for (std::size_t p = 0; p < src.size(); ++p) copy(src[p], values.data() + p * kLanes);
+}
+
 void batch_symv(const SparseMatrix& pattern, const double* values, const double* x, double* y,
                 int cols) {
-  const int n = static_cast<int>(pattern.rows());
-  const auto& kern = kernels();
-  const std::ptrdiff_t stride = static_cast<std::ptrdiff_t>(n) * kLanes;
-  for (int c = 0; c < cols; ++c)
-    kern.symv(n, pattern.outerIndexPtr(), pattern.innerIndexPtr(), values, x + c * stride,
-              y + c * stride);
+  static thread_local batch_detail::LowerTriangle lower;
+  lower.split(pattern);
+  lower.gather(values);
+  kernels().symv(lower.n, lower.outer.data(), lower.inner.data(), lower.diag.data(),
+                 lower.values.data(), x, y, cols);
 }
 
 }  // namespace stiffmap::fem

@@ -3,13 +3,16 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <numeric>
 #include <string>
 #include <vector>
 
 #include "fem/batch.hpp"
+#include "fem/batch_kernels.hpp"
 #include "fem/cholesky.hpp"
 #include "fem/eigen_solver.hpp"
 #include "fem/sturm.hpp"
@@ -134,19 +137,31 @@ double eigen_tolerance(const SparseMatrix& K, const Eigen::VectorXd& x) {
   return std::max(1e-12, kEps * sensitivity(K, x));
 }
 
-double lowest_eigenvalue(const SparseMatrix& K) {
-  const Eigen::MatrixXd D = Eigen::MatrixXd(K);
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(D, Eigen::EigenvaluesOnly).eigenvalues()[0];
+// ||K^{-1}|| by power iteration on K^{-1} (the lowest mode of these frames is well separated:
+// converged to several digits after 30 steps).
+double inverse_norm(const SparseMatrix& K) {
+  Cholesky chol;
+  EXPECT_TRUE(chol.factorize(K).ok());
+  Eigen::VectorXd v = Eigen::VectorXd::Ones(K.rows()), w(K.rows());
+  double norm = 0;
+  for (int it = 0; it < 30; ++it) {
+    chol.solve(v.data(), w.data());
+    norm = w.norm() / v.norm();
+    v = w / w.norm();
+  }
+  return norm;
 }
 
 // x solves K x = b as accurately as CHOLMOD's x_ref: a residual as small, and x - x_ref =
-// K^{-1} (r - r_ref) within 1e-12 relative or, for the ill-conditioned larger frames, that bound.
+// K^{-1} (r - r_ref) within 1e-12 relative or, for the ill-conditioned larger frames, that bound
+// (twice the estimate of ||K^{-1}||).
 void expect_same_solution(const SparseMatrix& K, const Eigen::VectorXd& b, const Eigen::VectorXd& x,
                           const Eigen::VectorXd& ref, const std::string& what) {
   const double r = (K * x - b).norm(), r_ref = (K * ref - b).norm();
   EXPECT_LE(r, 4 * std::max(r_ref, kEps * b.norm())) << what;
-  const double bound = (r + r_ref) / lowest_eigenvalue(K);
-  EXPECT_LE((x - ref).norm(), std::max(1e-12 * ref.norm(), bound)) << what;
+  const double diff = (x - ref).norm();
+  if (diff <= 1e-12 * ref.norm()) return;
+  EXPECT_LE(diff, 2 * (r + r_ref) * inverse_norm(K)) << what;
 }
 
 std::vector<std::string> isas() {
@@ -437,9 +452,59 @@ TEST(BatchCertify, AgreesWithEigenSolver) {
   EXPECT_EQ(cert[4].expected, 6);
 }
 
+// The Lanczos convergence test's tridiagonal eigen solves, kLanes problems of one size at once:
+// Eigen's eigenvalues, the last row of its eigenvectors and (from the logged rotations) all of
+// them, bit for bit, on every instruction set, for random tridiagonals and ones with equal or
+// tiny entries.
+TEST(BatchLanczos, TridiagonalLanesAreEigens) {
+  const std::string before = batch_isa();
+  for (const std::string& isa : isas()) {
+    ASSERT_TRUE(set_batch_isa(isa.c_str()));
+    for (int m : {1, 2, 3, 7, 15, 30, 60}) {
+      std::vector<double> diag(m * kLanes), sub(std::max(m - 1, 1) * kLanes), last(m * kLanes);
+      for (int l = 0; l < kLanes; ++l) {
+        for (int i = 0; i < m; ++i)
+          diag[i * kLanes + l] = l == 1 ? 2.0 : std::sin(1.3 * i + m + l) + 0.1 * l;
+        for (int i = 0; i + 1 < m; ++i)
+          sub[i * kLanes + l] = l == 2 ? 1e-9 * std::cos(i) : std::cos(0.7 * i + m * l) + 1e-3;
+      }
+      const std::vector<double> diag0 = diag, sub0 = sub;
+      batch_detail::TridiagonalLanes t;
+      t.m = m;
+      t.diag = diag.data();
+      t.sub = sub.data();
+      t.last = last.data();
+      batch_detail::solve_tridiagonal_lanes(t, kAllLanes & ~(LaneMask{1} << 6));
+      for (int l = 0; l < kLanes; ++l) {
+        Eigen::VectorXd d(m), e(std::max(m - 1, 0));
+        for (int i = 0; i < m; ++i) d[i] = diag0[i * kLanes + l];
+        for (int i = 0; i + 1 < m; ++i) e[i] = sub0[i * kLanes + l];
+        if (l == 6) {  // not asked for: untouched
+          EXPECT_EQ(t.phase[l], batch_detail::TridiagonalLanes::Phase::Done);
+          for (int i = 0; i < m; ++i) EXPECT_EQ(diag[i * kLanes + l], d[i]);
+          continue;
+        }
+        ASSERT_EQ(t.phase[l], batch_detail::TridiagonalLanes::Phase::Done);
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+        eig.computeFromTridiagonal(d, e, Eigen::ComputeEigenvectors);
+        for (int i = 0; i < m; ++i) {
+          EXPECT_EQ(diag[i * kLanes + l], eig.eigenvalues()[i]) << isa << " m " << m << " " << l;
+          EXPECT_EQ(last[i * kLanes + l], eig.eigenvectors()(m - 1, i))
+              << isa << " m " << m << " lane " << l << " i " << i;
+        }
+        Eigen::MatrixXd q(m, m);
+        batch_detail::tridiagonal_vectors(t, l, q.data());
+        EXPECT_EQ(std::memcmp(q.data(), eig.eigenvectors().data(), sizeof(double) * m * m), 0)
+            << isa << " m " << m << " lane " << l;
+      }
+    }
+  }
+  set_batch_isa(before.c_str());
+}
+
 // Every result byte for byte, per lane, so that ISAs and lane neighbours can be compared.
-std::vector<double> fingerprint(const Batch& b, const std::vector<int>& lanes_of, int bays) {
-  (void)bays;
+PerLane<std::vector<double>> fingerprint(const Batch& b, const std::vector<int>& lanes_of,
+                                         LaneMask converging = kAllLanes) {
   BatchLdlt f, sturm;
   EXPECT_TRUE(f.analyze(b.pattern));
   PerLane<double> sigma{};
@@ -459,12 +524,12 @@ std::vector<double> fingerprint(const Batch& b, const std::vector<int>& lanes_of
   opt.num_modes.fill(6);
   BatchModes modes;
   batch_lanczos(f, b.pattern, b.m.data(), opt, modes);
-  EXPECT_EQ(modes.converged, kAllLanes);
+  EXPECT_EQ(modes.converged, converging);
   PerLane<Certificate> cert;
   batch_certify(b.pattern, b.k.data(), b.m.data(), modes, modes.converged, 1e-6, sturm, cert);
-  // Lane-major: lane l's numbers, then lane l + 1's.
-  std::vector<double> out;
+  PerLane<std::vector<double>> lanes;
   for (int l = 0; l < kLanes; ++l) {
+    std::vector<double>& out = lanes[l];
     for (const std::vector<double>* v : {&x, &y, &z})
       for (int i = 0; i < b.n; ++i) out.push_back((*v)[i * kLanes + l]);
     out.push_back(ratio[l]);
@@ -477,7 +542,7 @@ std::vector<double> fingerprint(const Batch& b, const std::vector<int>& lanes_of
     out.push_back(cert[l].found);
     out.push_back(static_cast<double>(cert[l].status));
   }
-  return out;
+  return lanes;
 }
 
 TEST(BatchIsa, EveryInstructionSetGivesTheSameBits) {
@@ -486,50 +551,75 @@ TEST(BatchIsa, EveryInstructionSetGivesTheSameBits) {
   EXPECT_EQ(available.back(), "generic");
   const std::string before = batch_isa();
   Batch b(22, iota_lanes());
-  std::vector<double> first;
+  PerLane<std::vector<double>> first;
   for (const std::string& isa : available) {
     ASSERT_TRUE(set_batch_isa(isa.c_str()));
     EXPECT_EQ(batch_isa(), isa);
-    const std::vector<double> now = fingerprint(b, iota_lanes(), 22);
-    if (first.empty()) {
+    const PerLane<std::vector<double>> now = fingerprint(b, iota_lanes());
+    if (first[0].empty()) {
       first = now;
       continue;
     }
-    ASSERT_EQ(now.size(), first.size()) << isa;
-    EXPECT_EQ(std::memcmp(now.data(), first.data(), sizeof(double) * now.size()), 0) << isa;
+    for (int l = 0; l < kLanes; ++l) {
+      ASSERT_EQ(now[l].size(), first[l].size()) << isa;
+      EXPECT_EQ(std::memcmp(now[l].data(), first[l].data(), sizeof(double) * now[l].size()), 0)
+          << isa << " lane " << l;
+    }
   }
   set_batch_isa(before.c_str());
   EXPECT_FALSE(set_batch_isa("sse9"));
 }
 
+// Run by the next test in a child process with STIFFMAP_SIMD set; alone, checks the default.
+TEST(BatchIsa, ChosenAtTheFirstCall) {
+  const char* want = std::getenv("STIFFMAP_SIMD");
+  if (want) {
+    EXPECT_STREQ(batch_isa(), want);
+  } else {
+    EXPECT_EQ(batch_isa(), isas().front());
+  }
+}
+
+TEST(BatchIsa, EnvironmentForcesALowerOne) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  for (const std::string& isa : isas()) {
+    const std::string cmd = "STIFFMAP_SIMD=" + isa + " '" + self +
+                            "' --gtest_filter=BatchIsa.ChosenAtTheFirstCall > /dev/null 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << isa;
+  }
+}
+
 TEST(BatchLanes, ALaneDoesNotSeeItsNeighbours) {
   const std::vector<int> base = iota_lanes();
   const Batch b(22, base);
-  const std::vector<double> ref = fingerprint(b, base, 22);
-  const std::size_t per_lane = ref.size() / kLanes;
-  ASSERT_EQ(per_lane * kLanes, ref.size());
+  const PerLane<std::vector<double>> ref = fingerprint(b, base);
+  auto expect_same = [&](const PerLane<std::vector<double>>& now, const std::vector<int>& lanes_of,
+                         LaneMask compare) {
+    for (int l = 0; l < kLanes; ++l) {
+      const int system = lanes_of[l];
+      if (!(compare >> l & 1) || system < 0 || system >= kLanes) continue;
+      // Lane l now holds system `system`, at lane `system` in the reference.
+      ASSERT_EQ(now[l].size(), ref[system].size());
+      EXPECT_EQ(std::memcmp(now[l].data(), ref[system].data(), sizeof(double) * now[l].size()), 0)
+          << "system " << system << " at lane " << l;
+    }
+  };
   // Reversed lanes, and lanes 1, 3, 5 replaced by other systems (stiffer, softer, other mass).
   std::vector<int> reversed(base.rbegin(), base.rend());
   std::vector<int> replaced = base;
   replaced[1] = 40;
   replaced[3] = -3;
   replaced[5] = 17;
-  for (const std::vector<int>& lanes_of : {reversed, replaced}) {
-    const Batch c(22, lanes_of);
-    const std::vector<double> now = fingerprint(c, lanes_of, 22);
-    ASSERT_EQ(now.size() % kLanes, 0u);
-    for (int l = 0; l < kLanes; ++l) {
-      const int system = lanes_of[l];
-      if (system < 0 || system >= kLanes) continue;
-      // Lane l now holds system `system`, at lane `system` in the reference.
-      std::vector<double> mine(now.begin() + l * per_lane, now.begin() + (l + 1) * per_lane);
-      std::vector<double> theirs(ref.begin() + system * per_lane,
-                                 ref.begin() + (system + 1) * per_lane);
-      ASSERT_EQ(mine.size(), theirs.size());
-      EXPECT_EQ(std::memcmp(mine.data(), theirs.data(), sizeof(double) * mine.size()), 0)
-          << "system " << system << " at lane " << l;
-    }
+  for (const std::vector<int>& lanes_of : {reversed, replaced})
+    expect_same(fingerprint(Batch(22, lanes_of), lanes_of), lanes_of, kAllLanes);
+  // Lane 3 not a number, lane 5 negative definite: they fail, the others do not notice.
+  Batch broken(22, base);
+  for (Eigen::Index q = 0; q < broken.pattern.nonZeros(); ++q) {
+    broken.k[q * kLanes + 3] = std::numeric_limits<double>::quiet_NaN();
+    broken.k[q * kLanes + 5] *= -1.0;
   }
+  const LaneMask sound = kAllLanes & ~(LaneMask{1} << 3 | LaneMask{1} << 5);
+  expect_same(fingerprint(broken, base, sound), base, sound);
 }
 
 }  // namespace
