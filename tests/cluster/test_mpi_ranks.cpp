@@ -173,7 +173,7 @@ TEST(Ranks, AFailingRankFailsTheRunWithItsMessageAndTheMapResumes) {
 TEST(Ranks, InterruptedOnTwoRanksThenResumedEqualsOneProcess) {
   const fs::path dir = scratch();
   const fs::path out = dir / "out";
-  const std::string map = "map --step 5 --threads 1 --no-figures --checkpoint 0.05 --out ";
+  const std::string map = "map --step 2.5 --threads 1 --no-figures --checkpoint 0.05 --out ";
   const std::string cmd = mpirun(2) + STIFFMAP_BINARY + " " + map + out.string() + " >" +
                           (dir / "o.txt").string() + " 2>" + (dir / "e.txt").string();
   const pid_t pid = fork();
