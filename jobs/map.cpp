@@ -506,6 +506,7 @@ MapOutcome run_map(const io::Config& config, const compare::Settings& settings,
   if (out.complete && fields) {
     plots::FigureOptions fo;
     fo.stop = [] { return InterruptGuard::requested(); };
+    fo.threads = threads_for(o.threads);
     out.figures = plots::write_map_figures(dir.string(), *fields, fo);
     out.figures_interrupted = InterruptGuard::requested();
   }

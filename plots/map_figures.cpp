@@ -1,13 +1,17 @@
 #include "plots/map_figures.hpp"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
+#include <thread>
 
 #include "compare/errors.hpp"
 #include "compare/evaluate.hpp"
@@ -460,15 +464,23 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
   const auto defl = [](Variant v, int c) { return field::deflection_error(v, c); };
   const auto freq = [](Variant v, bool lowest) { return field::frequency_error(v, lowest); };
   const Variant P = Variant::Passive, N = Variant::NoPassive;
-  std::vector<std::string> written;
   const auto stop = [&] { return o.stop && o.stop(); };
-  const std::function<void()> steps[] = {
-      [&] { workspace_figure(d, o, p / "workspace.png", written); },
-      [&] { deflection_figure(d, o, ModelKind::Lumped, p / "deflection_lumped.png", written); },
-      [&] { frequency_figure(d, o, ModelKind::Lumped, p / "frequency_lumped.png", written); },
-      [&] { deflection_figure(d, o, ModelKind::Fe, p / "deflection_fe.png", written); },
-      [&] { frequency_figure(d, o, ModelKind::Fe, p / "frequency_fe.png", written); },
-      [&] {
+  using Written = std::vector<std::string>;
+  const std::function<void(Written&)> steps[] = {
+      [&](Written& written) { workspace_figure(d, o, p / "workspace.png", written); },
+      [&](Written& written) {
+        deflection_figure(d, o, ModelKind::Lumped, p / "deflection_lumped.png", written);
+      },
+      [&](Written& written) {
+        frequency_figure(d, o, ModelKind::Lumped, p / "frequency_lumped.png", written);
+      },
+      [&](Written& written) {
+        deflection_figure(d, o, ModelKind::Fe, p / "deflection_fe.png", written);
+      },
+      [&](Written& written) {
+        frequency_figure(d, o, ModelKind::Fe, p / "frequency_fe.png", written);
+      },
+      [&](Written& written) {
         error_figure(d, o, {defl(P, 0), defl(N, 0), defl(P, 1), defl(N, 1)},
                      {"(a) δx, with passive chain", "(b) δx, without passive chain",
                       "(c) δy, with passive chain", "(d) δy, without passive chain"},
@@ -476,7 +488,7 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
                      "Deflection error of the lumped model against finite elements",
                      p / "error_deflection.png", written);
       },
-      [&] {
+      [&](Written& written) {
         error_figure(
             d, o, {freq(P, false), freq(N, false), freq(P, true), freq(N, true), field::f3_error()},
             {"(a) f₁ vs its MAC-paired FE mode, with passive chain",
@@ -489,7 +501,7 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
                                       : "First-frequency error of the lumped model",
             p / "error_frequency.png", written, "unreachable or unpaired");
       },
-      [&] {
+      [&](Written& written) {
         error_figure(d, o,
                      {field::fe_error(P, 0), field::fe_error(N, 0), field::fe_error(P, 1),
                       field::fe_error(N, 1)},
@@ -500,14 +512,41 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
                      "and n/4 elements a link)",
                      p / "error_fe.png", written, "unreachable", false);
       },
-      [&] {
+      [&](Written& written) {
         if (o.modes && has(d, field::result(ModelKind::Fe, P, 2)))
           modes_figure(d, o, p / "modes.png", written);
       }};
-  for (const auto& step : steps) {
-    if (stop()) return written;
-    step();
-  }
+  // The figures are independent: o.threads draw them at once, each into its own list, joined in
+  // this order.
+  constexpr std::size_t count = std::size(steps);
+  std::array<Written, count> lists;
+  std::array<std::exception_ptr, count> errors;
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stopped{false};
+  const auto work = [&] {
+    for (std::size_t i; (i = next++) < count;) {
+      if (stopped || stop()) {
+        stopped = true;
+        return;
+      }
+      try {
+        steps[i](lists[i]);
+      } catch (...) {
+        errors[i] = std::current_exception();
+        stopped = true;
+      }
+    }
+  };
+  std::vector<std::thread> helpers;
+  for (int t = 1; t < std::min<int>(o.threads, static_cast<int>(count)); ++t)
+    helpers.emplace_back(work);
+  work();
+  for (auto& h : helpers) h.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  std::vector<std::string> written;
+  for (auto& l : lists) written.insert(written.end(), l.begin(), l.end());
+  if (stopped) return written;
   // A figure of an earlier map in this folder (another selection) would not match this one.
   for (const auto& f : map_figure_files())
     if (std::none_of(written.begin(), written.end(),

@@ -21,6 +21,7 @@ struct FigureOptions {
   bool modes = true;  // modes.png needs one FE evaluation at the centre pose
   // Asked before each figure: true stops drawing (the figures written so far are returned).
   std::function<bool()> stop;
+  int threads = 1;  // figures drawn at once (each figure by one thread)
 };
 
 // Writes into dir every figure the map's data allows, removes the other files of the set (an
