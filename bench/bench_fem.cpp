@@ -437,11 +437,11 @@ void BM_BatchCertify(benchmark::State& st) {
 }  // namespace
 
 BENCHMARK(BM_BatchFactorize)
-    ->ArgsProduct({{200, 1000}, {0, 1}})
+    ->ArgsProduct({{200, 1000, 5000, 20000}, {0, 1}})
     ->ArgNames({"dofs", "batched"})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchSolve)
-    ->ArgsProduct({{200, 1000}, {0, 1}})
+    ->ArgsProduct({{200, 1000, 5000, 20000}, {0, 1}})
     ->ArgNames({"dofs", "batched"})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchSturm)
@@ -449,7 +449,7 @@ BENCHMARK(BM_BatchSturm)
     ->ArgNames({"dofs", "batched"})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchLanczos)
-    ->ArgsProduct({{200, 1000}, {0, 1}, {0, 1}})
+    ->ArgsProduct({{200, 1000, 5000, 20000}, {0, 1}, {0, 1}})
     ->ArgNames({"dofs", "batched", "warm"})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BatchCertify)
