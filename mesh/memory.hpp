@@ -9,8 +9,8 @@
 namespace stiffmap::mesh {
 
 inline double evaluator_bytes(double elements_per_member) {
-  const double lanes = elements_per_member <= kBatchMaxElementsPerLink ? 1e6 : 0;
-  return 58e6 + 61e3 * elements_per_member + lanes * elements_per_member;
+  const double batch_per_element = elements_per_member <= kBatchMaxElementsPerLink ? 1e6 : 0;
+  return 58e6 + (61e3 + batch_per_element) * elements_per_member;
 }
 
 }  // namespace stiffmap::mesh
