@@ -80,20 +80,40 @@ BENCHMARK(BM_Variant)
     ->ArgNames({"variant", "reuse", "certify", "refine"})
     ->Unit(benchmark::kMicrosecond);
 
+// The terms of BM_VariantBatch and BM_VariantOne: variant (arg 0), elements a link (arg 1), the
+// mode bound (arg 2), the model and the row's poses with their inverse kinematics solved.
+struct RowCase {
+  mesh::Variant variant;
+  double below;
+  mesh::Model model;
+  std::vector<mechanism::Data> prepared;
+  static mesh::Options options_of(const benchmark::State& state) {
+    mesh::Options o;
+    o.elements_per_link = static_cast<int>(state.range(1));
+    return o;
+  }
+  explicit RowCase(const benchmark::State& state)
+      : variant(state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive),
+        below(state.range(2) ? 260.0 : 0.0),
+        model(mechanism::table1(), options_of(state)) {
+    for (const auto& p : row_poses(model.mech)) {
+      prepared.emplace_back();
+      mechanism::workspace_check(model.mech, prepared.back(), p);
+    }
+  }
+};
+
 // The same poses in batches of fem::kLanes consecutive ones (mesh::evaluate_batch, cold by
 // construction), per pose: against BM_Variant/reuse:0 (cold) and reuse:1 (the one-pose map's
 // warm start). Arg 1: elements a link; arg 2: the modes below 1.3 x 200 Hz by Sturm count (the
 // map's fe.modes = "auto" gives 7 with the chain) instead of 6.
 void BM_VariantBatch(benchmark::State& state) {
-  const auto variant = state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive;
-  mesh::Options options;
-  options.elements_per_link = static_cast<int>(state.range(1));
-  const double below = state.range(2) ? 260.0 : 0.0;
-  const mesh::Model model(mechanism::table1(), options);
-  const auto poses = row_poses(model.mech);
-  std::vector<mechanism::Data> prepared(poses.size());
-  for (std::size_t i = 0; i < poses.size(); ++i)
-    mechanism::workspace_check(model.mech, prepared[i], poses[i]);
+  const RowCase c(state);
+  const auto variant = c.variant;
+  const auto& prepared = c.prepared;
+  const auto& poses = c.prepared;
+  const double below = c.below;
+  const mesh::Model& model = c.model;
   constexpr int W = fem::kLanes;
   const std::vector<double> bounds(W, below);
   mesh::BatchData data;
@@ -129,15 +149,12 @@ BENCHMARK(BM_VariantBatch)
 // BM_Variant's one-pose path on the same terms as BM_VariantBatch (elements, auto modes), warm as
 // the --no-fe-batch map.
 void BM_VariantOne(benchmark::State& state) {
-  const auto variant = state.range(0) == 0 ? mesh::Variant::Passive : mesh::Variant::NoPassive;
-  mesh::Options options;
-  options.elements_per_link = static_cast<int>(state.range(1));
-  const double below = state.range(2) ? 260.0 : 0.0;
-  const mesh::Model model(mechanism::table1(), options);
-  const auto poses = row_poses(model.mech);
-  std::vector<mechanism::Data> prepared(poses.size());
-  for (std::size_t i = 0; i < poses.size(); ++i)
-    mechanism::workspace_check(model.mech, prepared[i], poses[i]);
+  const RowCase c(state);
+  const auto variant = c.variant;
+  const auto& prepared = c.prepared;
+  const auto& poses = c.prepared;
+  const double below = c.below;
+  const mesh::Model& model = c.model;
   mesh::Data data;
   mesh::Seconds sum;
   std::size_t i = 0;
