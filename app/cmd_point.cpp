@@ -29,7 +29,9 @@ int run_point(const io::Config&, const compare::Settings& settings, const PointA
     return kExitBadInput;
   }
   compare::Evaluator evaluator(settings, selection);
-  const compare::PoseRecord r = evaluator.record(args.x_mm, args.y_mm);
+  // As a batch of one: the numbers of this pose's row in a map, to the last bit.
+  compare::PoseRecord r;
+  evaluator.record_batch(&args.x_mm, args.y_mm, 1, &r);
   std::optional<compare::BudgetRecord> budget;
   if (args.budget)
     budget = compare::BudgetEvaluator(settings, compare::ladder_of(settings))

@@ -158,7 +158,8 @@ py::dict point(double x_m, double y_m, const io::Config& config) {
   {
     py::gil_scoped_release release;
     compare::Evaluator evaluator(settings, compare::Selection{});
-    r = evaluator.record(x_m * 1e3, y_m * 1e3);
+    const double x_mm = x_m * 1e3;
+    evaluator.record_batch(&x_mm, y_m * 1e3, 1, &r);  // as the pose's row in a map, bit for bit
     j = io::point_json(settings, r);
   }
   py::dict d = to_python(j);

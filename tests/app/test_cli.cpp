@@ -1,11 +1,13 @@
 // Runs the stiffmap executable as a user would and checks exit statuses and messages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_run.hpp"
 
@@ -310,4 +312,43 @@ TEST(Cli, PointBudgetJsonListsTheLadderInOrderWithTheLumpedKeys) {
   // The first rung is the lumped model of `point` itself.
   EXPECT_EQ(j["budget"][0]["passive"]["frequencies_hz"][0],
             j["lumped"]["passive"]["frequencies_hz"][0]);
+}
+
+// `point` solves its pose as the map does (a batch of one; a pose's numbers do not depend on its
+// batch): the FE frequencies and deflection equal the map's row to the last bit.
+TEST(Cli, PointEqualsItsMapRowToTheLastBit) {
+  const auto dir = scratch();
+  const auto m =
+      stiffmap("map --region -100:100,500:600 --grid 3x3 --no-figures --no-fe-error --out " +
+                   (dir / "m").string(),
+               dir);
+  ASSERT_EQ(m.status, 0) << m.err;
+  const auto p = stiffmap("point 0 550 --json", dir);
+  ASSERT_EQ(p.status, 0) << p.err;
+  const auto j = nlohmann::json::parse(p.out);
+  std::istringstream csv(cli::slurp(dir / "m" / "map.csv"));
+  std::string header, line, cell;
+  std::getline(csv, header);
+  std::vector<std::string> names;
+  for (std::istringstream h(header); std::getline(h, cell, ',');) names.push_back(cell);
+  bool found = false;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    for (std::istringstream l(line); std::getline(l, cell, ',');) cells.push_back(cell);
+    const auto at = [&](const std::string& name) {
+      const auto it = std::find(names.begin(), names.end(), name);
+      return std::stod(cells.at(static_cast<std::size_t>(it - names.begin())));
+    };
+    if (at("x_mm") != 0 || at("y_mm") != 550) continue;
+    found = true;
+    for (const std::string v : {"passive", "no_passive"}) {
+      const auto& fe = j["fe"][v];
+      for (int k = 0; k < 3; ++k)
+        EXPECT_EQ(at("fe_" + v + "_f" + std::to_string(k + 1) + "_hz"),
+                  fe["frequencies_hz"][k].get<double>())
+            << v << " f" << k + 1;
+      EXPECT_EQ(at("fe_" + v + "_dy_m"), fe["deflection"]["y_m"].get<double>()) << v;
+    }
+  }
+  EXPECT_TRUE(found);
 }
