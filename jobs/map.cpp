@@ -83,7 +83,8 @@ io::MapManifest resume_manifest(const fs::path& dir, const std::string& config_t
       m.summary.value("selection", nlohmann::json{}) != io::selection_json(o.selection))
     throw std::invalid_argument("--resume: " + o.out_dir +
                                 " holds results of another grid or model selection; use the "
-                                "same --region/--step/--grid/--model/--variant, or another --out");
+                                "same --region/--step/--grid/--model/--variant/--no-fe-error/"
+                                "--no-fe-batch, or another --out");
   return m;
 }
 
