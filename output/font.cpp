@@ -176,16 +176,18 @@ std::string font_dir() {
 
 const TextBitmap& rasterize_text(std::string_view text, int pixel_size, FontStyle style) {
   static std::mutex mutex;
-  static FontLibrary fonts;
   static std::map<std::tuple<std::string, int, FontStyle>, std::unique_ptr<TextBitmap>> cache;
-  std::lock_guard lock(mutex);
+  // FreeType objects serve one thread at a time: each figure thread lays out with its own, and
+  // only the shared cache is locked (the first bitmap stored for a key is the one kept).
+  thread_local FontLibrary fonts;
   auto key = std::make_tuple(std::string(text), pixel_size, style);
-  auto it = cache.find(key);
-  if (it == cache.end()) {
-    it = cache.emplace(key, std::make_unique<TextBitmap>(layout(fonts, text, pixel_size, style)))
-             .first;
+  {
+    std::lock_guard lock(mutex);
+    if (auto it = cache.find(key); it != cache.end()) return *it->second;
   }
-  return *it->second;
+  auto bitmap = std::make_unique<TextBitmap>(layout(fonts, text, pixel_size, style));
+  std::lock_guard lock(mutex);
+  return *cache.try_emplace(std::move(key), std::move(bitmap)).first->second;
 }
 
 }  // namespace stiffmap::output
