@@ -24,8 +24,10 @@ std::vector<mechanism::Pose> row_poses(const mechanism::Model& m) {
   return out;
 }
 
-void report(benchmark::State& state, const mesh::Seconds& sum, const mesh::Result& r) {
-  const double n = static_cast<double>(state.iterations());
+// Stage means over n poses (default: one a benchmark iteration).
+void report(benchmark::State& state, const mesh::Seconds& sum, const mesh::Result& r,
+            double n = 0) {
+  if (n <= 0) n = static_cast<double>(state.iterations());
   state.counters["mesh_us"] = 1e6 * sum.mesh / n;
   state.counters["assemble_us"] = 1e6 * sum.assemble / n;
   state.counters["factor_us"] = 1e6 * sum.factor / n;
@@ -110,20 +112,17 @@ struct RowCase {
 void BM_VariantBatch(benchmark::State& state) {
   const RowCase c(state);
   const auto variant = c.variant;
-  const auto& prepared = c.prepared;
   const auto& poses = c.prepared;
-  const double below = c.below;
-  const mesh::Model& model = c.model;
   constexpr int W = fem::kLanes;
-  const std::vector<double> bounds(W, below);
+  const std::vector<double> bounds(W, c.below);
   mesh::BatchData data;
   mesh::Seconds sum;
   std::size_t i = 0;
   long solved = 0, one_pose = 0;
   for (auto _ : state) {
     const mechanism::Data* p[W];
-    for (int l = 0; l < W; ++l) p[l] = &prepared[(i + l) % poses.size()];
-    mesh::evaluate_batch(model, data, p, W, variant, bounds.data());
+    for (int l = 0; l < W; ++l) p[l] = &poses[(i + l) % poses.size()];
+    mesh::evaluate_batch(c.model, data, p, W, variant, bounds.data());
     for (int l = 0; l < W; ++l) add(sum, data.lanes[l].result(variant).seconds);
     solved += W;
     one_pose += std::popcount(data.one_pose);
@@ -132,13 +131,8 @@ void BM_VariantBatch(benchmark::State& state) {
   const double n = static_cast<double>(state.iterations()) * W;
   state.counters["us_per_pose"] =
       benchmark::Counter(n, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["mesh_us"] = 1e6 * sum.mesh / n;
-  state.counters["assemble_us"] = 1e6 * sum.assemble / n;
-  state.counters["factor_us"] = 1e6 * sum.factor / n;
-  state.counters["static_us"] = 1e6 * sum.statics / n;
-  state.counters["eigen_us"] = 1e6 * sum.eigen / n;
+  report(state, sum, data.lanes[0].result(variant), n);
   state.counters["one_pose_share"] = static_cast<double>(one_pose) / static_cast<double>(solved);
-  state.counters["dofs"] = data.lanes[0].result(variant).dofs;
   state.SetLabel(variant == mesh::Variant::Passive ? "passive" : "no_passive");
 }
 BENCHMARK(BM_VariantBatch)
@@ -151,15 +145,12 @@ BENCHMARK(BM_VariantBatch)
 void BM_VariantOne(benchmark::State& state) {
   const RowCase c(state);
   const auto variant = c.variant;
-  const auto& prepared = c.prepared;
   const auto& poses = c.prepared;
-  const double below = c.below;
-  const mesh::Model& model = c.model;
   mesh::Data data;
   mesh::Seconds sum;
   std::size_t i = 0;
   for (auto _ : state) {
-    (void)mesh::evaluate(model, data, prepared[i], variant, below);
+    (void)mesh::evaluate(c.model, data, poses[i], variant, c.below);
     add(sum, data.result(variant).seconds);
     i = (i + 1) % poses.size();
   }
