@@ -110,6 +110,9 @@ struct Evaluator::Impl {
   void take_fe(int i, const mesh::Data& fe, Variant v, PoseRecord& out);
   void take_error(const mesh::Data& fe, const mesh::Data& half, const mesh::Data* quarter,
                   Variant v, double seconds, PoseRecord& out) const;
+  // The FE of slot i's pose, pose by pose (lane 0 of each mesh), and its error estimate; `warm`
+  // starts each eigen solve from the previous pose's modes.
+  void fe_one(int i, bool warm, PoseRecord& out);
 };
 
 namespace {
@@ -224,32 +227,35 @@ Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
 
 bool Evaluator::batched() const { return impl_->selection.fe_batch && mesh::batched(impl_->fe); }
 
+void Evaluator::Impl::fe_one(int i, bool warm, PoseRecord& out) {
+  const mechanism::Data& md = mech[i];
+  mesh::Data& data = fe_data.lanes[0];
+  mesh::Data& half = fe_half_data.lanes[0];
+  mesh::Data& quarter = fe_quarter_data.lanes[0];
+  for (const Variant mv : kVariants) {
+    if (!selection.has(mv)) continue;
+    if (!warm) data.mesh(mv).clear_warm_start();
+    const double bound = below_hz(i, mv);
+    const fem::Status st = mesh::evaluate(fe, data, md, mv, bound);
+    take_fe(i, data, mv, out);
+    if (!st.ok() || !has_half) continue;
+    const auto t = Clock::now();
+    if (!warm) half.mesh(mv).clear_warm_start();
+    // The statuses are in the results.
+    (void)mesh::evaluate(fe_half, half, md, mv, bound);
+    if (has_quarter) {
+      if (!warm) quarter.mesh(mv).clear_warm_start();
+      (void)mesh::evaluate(fe_quarter, quarter, md, mv, bound);
+    }
+    take_error(data, half, has_quarter ? &quarter : nullptr, mv, seconds_since(t), out);
+  }
+}
+
 PoseRecord Evaluator::record(double x_mm, double y_mm, bool warm) {
   Impl& m = *impl_;
   PoseRecord out;
   m.batch_count = 0;
-  if (!m.begin(x_mm, y_mm, 0, out) || !m.selection.fe) return out;
-  const mechanism::Data& md = m.mech[0];
-  mesh::Data& fe = m.fe_data.lanes[0];
-  mesh::Data& half = m.fe_half_data.lanes[0];
-  mesh::Data& quarter = m.fe_quarter_data.lanes[0];
-  for (const Variant mv : kVariants) {
-    if (!m.selection.has(mv)) continue;
-    if (!warm) fe.mesh(mv).clear_warm_start();
-    const double below_hz = m.below_hz(0, mv);
-    const fem::Status st = mesh::evaluate(m.fe, fe, md, mv, below_hz);
-    m.take_fe(0, fe, mv, out);
-    if (!st.ok() || !m.has_half) continue;
-    const auto t = Clock::now();
-    if (!warm) half.mesh(mv).clear_warm_start();
-    // The statuses are in the results.
-    (void)mesh::evaluate(m.fe_half, half, md, mv, below_hz);
-    if (m.has_quarter) {
-      if (!warm) quarter.mesh(mv).clear_warm_start();
-      (void)mesh::evaluate(m.fe_quarter, quarter, md, mv, below_hz);
-    }
-    m.take_error(fe, half, m.has_quarter ? &quarter : nullptr, mv, seconds_since(t), out);
-  }
+  if (m.begin(x_mm, y_mm, 0, out) && m.selection.fe) m.fe_one(0, warm, out);
   return out;
 }
 
@@ -265,28 +271,7 @@ void Evaluator::record_batch(const double* x_mm, double y_mm, int count, PoseRec
   if (!m.selection.fe || reachable == 0) return;
   if (!batched()) {
     m.batch_count = 0;  // lane 0 holds the last pose solved
-    for (int j = 0; j < reachable; ++j) {
-      const int i = slot[j];
-      for (const Variant mv : kVariants) {
-        if (!m.selection.has(mv)) continue;
-        m.fe_data.lanes[0].mesh(mv).clear_warm_start();
-        const fem::Status st =
-            mesh::evaluate(m.fe, m.fe_data.lanes[0], m.mech[i], mv, m.below_hz(i, mv));
-        m.take_fe(i, m.fe_data.lanes[0], mv, out[i]);
-        if (!st.ok() || !m.has_half) continue;
-        const auto t = Clock::now();
-        mesh::Data& half = m.fe_half_data.lanes[0];
-        mesh::Data& quarter = m.fe_quarter_data.lanes[0];
-        half.mesh(mv).clear_warm_start();
-        (void)mesh::evaluate(m.fe_half, half, m.mech[i], mv, m.below_hz(i, mv));
-        if (m.has_quarter) {
-          quarter.mesh(mv).clear_warm_start();
-          (void)mesh::evaluate(m.fe_quarter, quarter, m.mech[i], mv, m.below_hz(i, mv));
-        }
-        m.take_error(m.fe_data.lanes[0], half, m.has_quarter ? &quarter : nullptr, mv,
-                     seconds_since(t), out[i]);
-      }
-    }
+    for (int j = 0; j < reachable; ++j) m.fe_one(slot[j], false, out[slot[j]]);
     return;
   }
   std::array<const mechanism::Data*, kBatch> poses{};

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/SparseCore>
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -10,6 +11,14 @@
 namespace stiffmap::fem {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;  // column major, int indices
+
+// Same size and the same compressed sparsity pattern (a symbolic analysis of one serves both).
+inline bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() && a.nonZeros() == b.nonZeros() &&
+         a.isCompressed() && b.isCompressed() &&
+         std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, b.outerIndexPtr()) &&
+         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
+}
 
 // Maps the full DOF vector u (3 per node) to the independent unknowns q: u = T q.
 // Built once per topology; update() only rewrites the values of T (pose-dependent slider

@@ -21,13 +21,6 @@ namespace stiffmap::fem {
 
 namespace {
 
-bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() && a.nonZeros() == b.nonZeros() &&
-         a.isCompressed() && b.isCompressed() &&
-         std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, b.outerIndexPtr()) &&
-         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
-}
-
 // Spectra OpType concept: y = (K - sigma M)^{-1} x with a CHOLMOD factor kept across shifts
 // and across solves (numeric refactorization only).
 class ShiftInvertOp {

@@ -18,13 +18,6 @@ class LdltFactor : public Eigen::CholmodDecomposition<SparseMatrix, Eigen::Lower
   const cholmod_factor* L() const { return m_cholmodFactor; }
 };
 
-bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() && a.nonZeros() == b.nonZeros() &&
-         a.isCompressed() && b.isCompressed() &&
-         std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, b.outerIndexPtr()) &&
-         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
-}
-
 }  // namespace
 
 struct SturmCount::Impl {

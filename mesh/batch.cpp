@@ -13,13 +13,6 @@ namespace {
 
 constexpr int W = fem::kLanes;
 
-bool same_pattern(const fem::SparseMatrix& a, const fem::SparseMatrix& b) {
-  return a.rows() == b.rows() && a.nonZeros() == b.nonZeros() && a.isCompressed() &&
-         b.isCompressed() &&
-         std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, b.outerIndexPtr()) &&
-         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
-}
-
 bool has(fem::LaneMask mask, int i) { return (mask >> i) & 1u; }
 
 // Column c of lane i of an SoA block of n x cols vectors.
@@ -73,7 +66,7 @@ void Stages::solve_batch(const Model& model, BatchData& data, const mechanism::D
   const fem::SparseMatrix& P = mesh_of(0).system().Kr();
   fem::LaneMask lanes = 0;
   for (int i = 0; i < count; ++i)
-    if (same_pattern(mesh_of(i).system().Kr(), P)) lanes |= fem::LaneMask{1} << i;
+    if (fem::same_pattern(mesh_of(i).system().Kr(), P)) lanes |= fem::LaneMask{1} << i;
   // A batch of one pose runs batched too: a pose's numbers must not depend on its block.
   if (!factor.analyze(P)) lanes = 0;
   for (int i = 0; i < count; ++i)
