@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -600,6 +601,15 @@ const Kernels* choose() {
     // Only downwards: avx512 is never forced on a machine with avx2 only.
     if (want == "generic") best = &kernels_generic;
     if (want == "avx2" && best == &kernels_avx512) best = &kernels_avx2;
+    // A diagnostic setting: a value it does not know is said, not silently taken for none.
+    if (!want.empty() && want != "generic" && want != "avx2" && want != "avx512")
+      std::fprintf(stderr,
+                   "stiffmap: STIFFMAP_SIMD=%s is not avx512, avx2 or generic: ignored (the "
+                   "batched kernels use %s)\n",
+                   env,
+                   best == &kernels_avx512 ? "avx512"
+                   : best == &kernels_avx2 ? "avx2"
+                                           : "generic");
   }
   return best;
 }
