@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 
 #include "compare/errors.hpp"
@@ -538,8 +539,13 @@ std::vector<std::string> write_map_figures(const std::string& dir, const MapFiel
     }
   };
   std::vector<std::thread> helpers;
-  for (int t = 1; t < std::min<int>(o.threads, static_cast<int>(count)); ++t)
-    helpers.emplace_back(work);
+  for (int t = 1; t < std::min<int>(o.threads, static_cast<int>(count)); ++t) {
+    try {
+      helpers.emplace_back(work);
+    } catch (const std::system_error&) {
+      break;  // no thread to be had: the threads started (at least this one) draw them all
+    }
+  }
   work();
   for (auto& h : helpers) h.join();
   for (const auto& e : errors)
